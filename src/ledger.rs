@@ -1,0 +1,117 @@
+//! The claims ledger and per-figure metadata: plain serialisable records shared by
+//! the figure stages (which fill them), the store (which writes them) and the
+//! report (which renders them). No I/O here.
+
+use serde::{Deserialize, Serialize};
+
+/// Whether a measured value agrees with the paper's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Verdict {
+    Reproduces,
+    Differs,
+    NotTested,
+}
+
+/// One entry of `data/claims.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Claim {
+    /// Stable id, e.g. `cyl.pulse_speed`.
+    pub id: String,
+    /// Figure it supports (`fig07`) or `text`/`theory`.
+    pub figure: String,
+    /// The paper's value, where it prints one.
+    pub paper: Option<f64>,
+    /// The value measured here (at time step `dt`).
+    pub value: Option<f64>,
+    /// Numerical uncertainty of `value`: |value(dt) - value(dt2)| combined with
+    /// the fit's standard error where there is a fit.
+    pub tolerance: Option<f64>,
+    pub verdict: Verdict,
+    /// One sentence: exactly what was measured, on which runs.
+    pub definition: String,
+    /// Time step of the runs behind `value` (None for pure theory).
+    pub dt: Option<f64>,
+    /// The same number at the second time step, when there is one.
+    pub value_dt2: Option<f64>,
+    /// The second time step.
+    pub dt2: Option<f64>,
+    /// How the verdict was judged (the acceptance band and its reason).
+    pub judgement: String,
+    /// For verdict "differs": by how much and, where known, why.
+    pub finding: Option<String>,
+}
+
+/// A named number that describes how well theory and numerics agree on a figure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Residual {
+    pub name: String,
+    pub value: f64,
+    /// The same residual at the second time step, where computed.
+    pub value_dt2: Option<f64>,
+    pub definition: String,
+}
+
+/// A theory equation a figure is compared with.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Equation {
+    /// The paper's `\label`, e.g. `eq:vfsubb`.
+    pub label: String,
+    /// The formula as plain text.
+    pub text: String,
+}
+
+/// Everything the report needs to know about one figure, written by its stage
+/// as `data/figNN.meta.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FigureMeta {
+    /// `fig01`.
+    pub id: String,
+    pub title: String,
+    /// The paper's caption (from the LaTeX source).
+    pub caption: String,
+    pub equations: Vec<Equation>,
+    pub residuals: Vec<Residual>,
+    /// Ledger ids this figure supports.
+    pub claims: Vec<String>,
+    /// The exact command that regenerates it.
+    pub command: String,
+    /// Source file of its stage, relative to the repository root.
+    pub source: String,
+    /// Data file behind it, relative to the repository root.
+    pub data: String,
+    /// Image files, relative to the repository root (PNG first, then SVG).
+    pub images: Vec<String>,
+    /// Time steps used (primary, secondary).
+    pub dt: f64,
+    pub dt2: f64,
+    /// Notes to show under the plot (e.g. which ejection reading it uses).
+    pub notes: Vec<String>,
+    /// Wall time of the stage in seconds.
+    pub wall_seconds: f64,
+    /// Whether the stage ran in quick mode.
+    pub quick: bool,
+}
+
+/// Where a generated file came from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    pub tool: String,
+    pub version: String,
+    pub git_commit: String,
+    pub git_dirty: bool,
+    pub date: String,
+    pub command: String,
+    pub quick: bool,
+    pub machine: String,
+    pub threads: usize,
+    /// Versions of the crates that matter (name, version).
+    pub crates: Vec<(String, String)>,
+}
+
+/// The whole `data/claims.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Ledger {
+    pub provenance: Provenance,
+    pub claims: Vec<Claim>,
+}

@@ -1,0 +1,6 @@
+//! The one integration-test binary: physics laws of the simulator, theory
+//! against independent values, analysis, and every figure stage end to end on
+//! tiny parameters. Slow tests run only with GRANCHAIN_SLOW=1.
+
+mod report;
+mod sim;
