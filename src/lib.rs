@@ -2,6 +2,14 @@
 //! Rosas & Lindenberg, "Pulse dynamics in a chain of granules with friction".
 //! See ARCHITECTURE.md for the code map and its invariants.
 
+pub mod analysis;
+pub mod figures;
+pub mod gate;
 pub mod ledger;
+pub mod pipeline;
+pub mod plot;
 pub mod report;
 pub mod sim;
+pub mod store;
+pub mod table;
+pub mod theory;

@@ -1,1 +1,388 @@
-fn main() {}
+//! The `granchain` command line: parses arguments, validates them, and calls the
+//! library (simulate, figure stages, report, ledger). All physics, analysis and
+//! file formats live in the library; this file only wires them to the shell.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use granchain::ledger::{Ledger, Verdict};
+use granchain::pipeline::{self, Options, Progress};
+use granchain::sim::{self, RunSpec};
+use granchain::store;
+use granchain::table::Table;
+
+#[derive(Parser)]
+#[command(
+    name = "granchain",
+    version,
+    about = "Pulse dynamics in a chain of granules with friction: simulator and reproduction"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Simulate one chain and write its time series as Parquet.
+    #[command(
+        after_help = "Example:\n  granchain simulate --n 2.5 --gamma 0.01 --t-end 500 --out run.parquet\n  granchain simulate --spec run.toml --out run.parquet"
+    )]
+    Simulate(SimulateArgs),
+    /// Run figure stages: simulations, analysis, plots, ledger entries.
+    #[command(
+        after_help = "Example:\n  granchain figures\n  granchain figures --only fig01,fig04\n  granchain figures --quick --out target/quick"
+    )]
+    Figures {
+        /// Comma-separated stage ids (fig01, ...); all when absent.
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
+        /// Reduced runs for CI (shorter times, coarser steps).
+        #[arg(long)]
+        quick: bool,
+        /// Output root for data/, figures/ and report/.
+        #[arg(long, default_value = ".")]
+        out: PathBuf,
+    },
+    /// Write report/index.html from data/claims.json and the figure metadata.
+    #[command(after_help = "Example:\n  granchain report\n  granchain report --out target/quick")]
+    Report {
+        #[arg(long, default_value = ".")]
+        out: PathBuf,
+    },
+    /// Compare the ledger with the expected values (the CI gate), or update them.
+    #[command(
+        after_help = "Example:\n  granchain check --out target/quick --expected tests/expected/quick.json\n  granchain check --out target/quick --expected tests/expected/quick.json --update --why \"new ejection reading\""
+    )]
+    Check {
+        #[arg(long, default_value = ".")]
+        out: PathBuf,
+        #[arg(long)]
+        expected: PathBuf,
+        /// Write the current ledger as the new expected values.
+        #[arg(long, requires = "why")]
+        update: bool,
+        /// Why the expected values change (recorded in the file).
+        #[arg(long)]
+        why: Option<String>,
+    },
+    /// Time the whole reproduction from scratch (fresh cache) and print throughput.
+    #[command(
+        after_help = "Example:\n  granchain bench-figures\n  granchain bench-figures --quick"
+    )]
+    BenchFigures {
+        #[arg(long)]
+        quick: bool,
+    },
+    /// Print the claims ledger as a table.
+    #[command(after_help = "Example:\n  granchain claims\n  granchain claims --out target/quick")]
+    Claims {
+        #[arg(long, default_value = ".")]
+        out: PathBuf,
+    },
+}
+
+#[derive(clap::Args)]
+struct SimulateArgs {
+    /// Exponent of the contact potential d^n/n (n >= 2).
+    #[arg(long, conflicts_with = "spec")]
+    n: Option<f64>,
+    /// Friction coefficient (>= 0).
+    #[arg(long, default_value_t = 0.0, conflicts_with = "spec")]
+    gamma: f64,
+    /// End time (> 0).
+    #[arg(long, conflicts_with = "spec")]
+    t_end: Option<f64>,
+    /// Time step.
+    #[arg(long, default_value_t = 0.01, conflicts_with = "spec")]
+    dt: f64,
+    /// Chain length (default: long enough for t_end).
+    #[arg(long, conflicts_with = "spec")]
+    granules: Option<usize>,
+    /// The struck granule, from 1.
+    #[arg(long, default_value_t = 1, conflicts_with = "spec")]
+    struck: usize,
+    /// Time between samples.
+    #[arg(long, default_value_t = 1.0, conflicts_with = "spec")]
+    sample_interval: f64,
+    /// A TOML run specification (keys as in RunSpec: n, gamma, dt, t_end, ...).
+    #[arg(long)]
+    spec: Option<PathBuf>,
+    /// Output Parquet file.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn command_line() -> String {
+    std::env::args().collect::<Vec<_>>().join(" ")
+}
+
+fn load_spec(args: &SimulateArgs) -> Result<RunSpec> {
+    if let Some(path) = &args.spec {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read run spec {}", path.display()))?;
+        return toml::from_str::<RunSpec>(&text).map_err(|e| {
+            let msg = e.message().replace('\n', " ");
+            anyhow::anyhow!("invalid run spec {}: {}", path.display(), msg.trim())
+        });
+    }
+    let Some(n) = args.n else {
+        bail!("missing --n: the exponent n >= 2 is required (or give --spec FILE)")
+    };
+    let Some(t_end) = args.t_end else {
+        bail!("missing --t-end: the end time > 0 is required (or give --spec FILE)")
+    };
+    let mut s = RunSpec::new(n, args.gamma, t_end);
+    s.dt = args.dt;
+    s.n_granules = args.granules;
+    s.struck = args.struck;
+    s.sample_interval = args.sample_interval;
+    Ok(s)
+}
+
+fn bar(len: u64, what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    pb.set_style(
+        ProgressStyle::with_template("{spinner} {msg} [{bar:30}] {pos}/{len} ({elapsed})")
+            .expect("template")
+            .progress_chars("=> "),
+    );
+    pb.set_message(what.to_string());
+    pb
+}
+
+fn simulate(args: &SimulateArgs) -> Result<()> {
+    let spec = load_spec(args)?;
+    spec.validate()?;
+    if args.out.extension().and_then(|e| e.to_str()) != Some("parquet") {
+        bail!(
+            "invalid --out {}: the output must be a .parquet file",
+            args.out.display()
+        );
+    }
+    store::check_writable(&args.out)?;
+    let pb = bar(spec.steps(), "simulating");
+    let progress = |done: u64, _total: u64| pb.set_position(done);
+    let trace = sim::simulate_with_progress(&spec, Some(&progress))?;
+    pb.finish_and_clear();
+    let s = &trace.samples;
+    let col = |f: fn(&sim::Sample) -> f64| s.iter().map(f).collect::<Vec<f64>>();
+    let table = Table::new()
+        .f64("t", col(|r| r.t))
+        .f64("energy", col(|r| r.energy))
+        .f64("kinetic", col(|r| r.kinetic))
+        .f64("potential", col(|r| r.potential))
+        .f64("dissipated", col(|r| r.dissipated))
+        .f64("pulse_energy", col(|r| r.pulse_energy))
+        .f64("back_energy", col(|r| r.back_energy))
+        .f64("k_max", col(|r| r.k_max as f64))
+        .f64("v_max", col(|r| r.v_max))
+        .f64("momentum", col(|r| r.momentum));
+    let prov = store::provenance(&command_line(), false);
+    let meta = vec![
+        (
+            "granchain.provenance".to_string(),
+            serde_json::to_string(&prov)?,
+        ),
+        ("granchain.spec".to_string(), serde_json::to_string(&spec)?),
+    ];
+    store::write_parquet(&args.out, &table, meta)?;
+    eprintln!(
+        "wrote {} ({} samples, {} granules, {} particle-steps)",
+        args.out.display(),
+        s.len(),
+        spec.granules(),
+        trace.stats.particle_steps
+    );
+    Ok(())
+}
+
+fn figures(only: Vec<String>, quick: bool, out: &Path) -> Result<()> {
+    granchain::figures::select(&only)?;
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create output folder {}", out.display()))?;
+    let opts = Options {
+        root: out.to_path_buf(),
+        only,
+        quick,
+        tiny: false,
+        command: command_line(),
+    };
+    let pb = ProgressBar::hidden();
+    let progress = |p: Progress| match p {
+        Progress::Planned { runs } => {
+            pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            pb.set_length(runs as u64);
+            pb.set_style(
+                ProgressStyle::with_template(
+                    "{spinner} runs [{bar:30}] {pos}/{len} ({elapsed}) {msg}",
+                )
+                .expect("template")
+                .progress_chars("=> "),
+            );
+        }
+        Progress::RunDone { spec, cached } => {
+            pb.inc(1);
+            pb.set_message(format!(
+                "n={} gamma={} dt={}{}",
+                spec.n,
+                spec.gamma,
+                spec.dt,
+                if cached { " (cached)" } else { "" }
+            ));
+        }
+        Progress::StageDone { id } => pb.set_message(format!("stage {id} done")),
+    };
+    let summary = pipeline::run_figures(&opts, &progress)?;
+    pb.finish_and_clear();
+    let simulated = summary.runs.iter().filter(|r| !r.cached).count();
+    eprintln!(
+        "figures: {} runs ({} simulated, {} cached), {:.3e} particle-steps, {:.1} s",
+        summary.runs.len(),
+        simulated,
+        summary.runs.len() - simulated,
+        summary.particle_steps_simulated as f64,
+        summary.total_wall_seconds
+    );
+    Ok(())
+}
+
+fn fmt(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:.4}")).unwrap_or_else(|| "-".into())
+}
+
+fn claims(out: &Path) -> Result<()> {
+    let path = out.join("data/claims.json");
+    let ledger: Ledger =
+        store::read_json(&path).with_context(|| "run `granchain figures` first".to_string())?;
+    println!(
+        "{:<38} {:>10} {:>10} {:>10}  {:<12} figure",
+        "id", "paper", "value", "tolerance", "verdict"
+    );
+    for c in &ledger.claims {
+        let verdict = match c.verdict {
+            Verdict::Reproduces => "reproduces",
+            Verdict::Differs => "differs",
+            Verdict::NotTested => "not-tested",
+        };
+        println!(
+            "{:<38} {:>10} {:>10} {:>10}  {:<12} {}",
+            c.id,
+            fmt(c.paper),
+            fmt(c.value),
+            c.tolerance
+                .map(|x| format!("{x:.2e}"))
+                .unwrap_or_else(|| "-".into()),
+            verdict,
+            c.figure
+        );
+    }
+    Ok(())
+}
+
+fn check(out: &Path, expected: &Path, update: bool, why: Option<String>) -> Result<()> {
+    use granchain::gate;
+    let ledger: Ledger =
+        store::read_json(&out.join("data/claims.json")).context("run `granchain figures` first")?;
+    if update {
+        let old: Option<gate::ExpectedLedger> = store::read_json(expected).ok();
+        let prov = store::provenance(&command_line(), ledger.provenance.quick);
+        let upd = gate::Update {
+            date: prov.date,
+            commit: prov.git_commit,
+            why: why.unwrap_or_default(),
+        };
+        store::write_json(expected, &gate::expected_from(&ledger, old.as_ref(), upd))?;
+        eprintln!(
+            "wrote {} ({} claims)",
+            expected.display(),
+            ledger.claims.len()
+        );
+        return Ok(());
+    }
+    let exp: gate::ExpectedLedger = store::read_json(expected)?;
+    let drifts = gate::drifts(&ledger, &exp);
+    for d in &drifts {
+        eprintln!("drift: {d}");
+    }
+    if !drifts.is_empty() {
+        bail!("{} claims drifted from {} (if the change is intended: granchain check --update --why ...)", drifts.len(), expected.display());
+    }
+    println!(
+        "check: {} claims match {}",
+        exp.claims.len(),
+        expected.display()
+    );
+    Ok(())
+}
+
+fn bench_figures(quick: bool) -> Result<()> {
+    let root = std::env::temp_dir().join(format!("granchain-bench-{}", std::process::id()));
+    let opts = Options {
+        root: root.clone(),
+        only: Vec::new(),
+        quick,
+        tiny: false,
+        command: command_line(),
+    };
+    let cold = pipeline::run_figures(&opts, &|_| {})?;
+    let warm = pipeline::run_figures(&opts, &|_| {})?;
+    let _ = std::fs::remove_dir_all(&root);
+    let steps = cold.particle_steps_simulated as f64;
+    println!("figures cold: runs={} particle_steps={:.4e} wall_s={:.2} particle_steps_per_s={:.3e} threads={}",
+        cold.runs.len(), steps, cold.total_wall_seconds, steps / cold.runs_wall_seconds, rayon::current_num_threads());
+    println!(
+        "figures warm: wall_s={:.2} (cache hits {})",
+        warm.total_wall_seconds,
+        warm.runs.iter().filter(|r| r.cached).count()
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                let _ = e.print();
+                return ExitCode::SUCCESS;
+            }
+            // One line naming the offending argument; `--help` has the rest.
+            let text = e.to_string();
+            let first = text
+                .lines()
+                .next()
+                .unwrap_or("invalid arguments")
+                .trim_start_matches("error: ");
+            eprintln!("error: {first} (see --help)");
+            return ExitCode::from(2);
+        }
+    };
+    let result = match cli.command {
+        Cmd::Simulate(args) => simulate(&args),
+        Cmd::Figures { only, quick, out } => figures(only, quick, &out),
+        Cmd::Report { out } => pipeline::write_report(&out)
+            .map(|p| eprintln!("wrote {}", p.display()))
+            .map_err(Into::into),
+        Cmd::Claims { out } => claims(&out),
+        Cmd::Check {
+            out,
+            expected,
+            update,
+            why,
+        } => check(&out, &expected, update, why),
+        Cmd::BenchFigures { quick } => bench_figures(quick),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", format!("{e:#}").replace('\n', " "));
+            ExitCode::FAILURE
+        }
+    }
+}

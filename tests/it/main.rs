@@ -2,5 +2,8 @@
 //! against independent values, analysis, and every figure stage end to end on
 //! tiny parameters. Slow tests run only with GRANCHAIN_SLOW=1.
 
+mod figures;
+mod plot;
 mod report;
 mod sim;
+mod theory;

@@ -1,0 +1,52 @@
+# granchain: `make figures` reproduces the paper and writes the report;
+# `make test` is the test suite CI runs (.ci/run); `make bench` the benchmarks.
+# Everything builds with one cargo profile (release), so the dependency tree is
+# compiled once for all three.
+
+CARGO ?= cargo
+BIN := target/release/granchain
+QUICK := target/quick
+
+.PHONY: all figures report test test-rust test-quick test-browser bench lint clean
+
+all: figures
+
+$(BIN): FORCE
+	$(CARGO) build --release --locked
+FORCE:
+
+## The whole reproduction: every figure stage (runs cached under data/cache), then the report.
+figures: $(BIN)
+	$(BIN) figures
+	$(BIN) report
+
+report: $(BIN)
+	$(BIN) report
+
+## The test suite: unit and integration tests (tiny-parameter end-to-end test of
+## every figure stage included), the quick reproduction checked against the
+## expected ledger, and a real-browser check of the quick report.
+test: test-rust test-quick test-browser
+
+test-rust:
+	$(CARGO) test --release --locked
+
+test-quick: $(BIN)
+	rm -rf $(QUICK)
+	$(BIN) figures --quick --out $(QUICK)
+	$(BIN) report --out $(QUICK)
+	$(BIN) check --out $(QUICK) --expected tests/expected/quick.json
+
+test-browser:
+	bash tests/browser/run.sh $(QUICK)/report/index.html report/screenshot-quick.png
+
+bench: $(BIN)
+	$(CARGO) bench --locked --bench kernel
+	$(BIN) bench-figures
+
+lint:
+	$(CARGO) fmt --all -- --check
+	$(CARGO) clippy --release --all-targets --locked -- -D warnings
+
+clean:
+	rm -rf $(QUICK) data/cache

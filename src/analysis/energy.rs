@@ -1,0 +1,71 @@
+//! Energy-budget quantities of a run: the energy compensated by a theory decay,
+//! and the times at which the pulse energy collapses or is overtaken by the
+//! backscattered energy. The split itself is defined in `sim::observe`.
+
+use crate::sim::Sample;
+
+/// `E(t) e^{rate gamma t} / E0` at each sample: 1 where the energy decays
+/// exactly as `e^{-rate gamma t}`.
+pub fn compensated(samples: &[Sample], gamma: f64, rate: f64, e0: f64) -> Vec<(f64, f64)> {
+    samples
+        .iter()
+        .map(|s| (s.t, s.energy * (rate * gamma * s.t).exp() / e0))
+        .collect()
+}
+
+/// Largest `|E e^{rate gamma t}/E0 - 1|` over `gamma t <= gt_max`.
+pub fn max_deviation(samples: &[Sample], gamma: f64, rate: f64, e0: f64, gt_max: f64) -> f64 {
+    compensated(samples, gamma, rate, e0)
+        .into_iter()
+        .filter(|(t, _)| gamma * t <= gt_max + 1e-12)
+        .map(|(_, c)| (c - 1.0).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Linear interpolation of `f(sample)` at time `t`.
+pub fn at_time(samples: &[Sample], t: f64, f: impl Fn(&Sample) -> f64) -> Option<f64> {
+    let i = samples.iter().position(|s| s.t >= t)?;
+    if i == 0 {
+        return Some(f(&samples[0]));
+    }
+    let (a, b) = (&samples[i - 1], &samples[i]);
+    let w = (t - a.t) / (b.t - a.t);
+    Some(f(a) * (1.0 - w) + f(b) * w)
+}
+
+/// The first time (in units of 1/gamma) at which the pulse energy's decay rate,
+/// averaged over a window of width `1/gamma` centred on it, exceeds twice the
+/// theory rate `rate gamma`: the "abrupt", faster-than-exponential drop.
+pub fn t_abrupt_drop(samples: &[Sample], gamma: f64, rate: f64) -> Option<f64> {
+    let half = 0.5 / gamma;
+    let t_last = samples.last()?.t;
+    let mut t = samples.first()?.t + half;
+    let step = 0.01 / gamma;
+    while t + half <= t_last {
+        let lo = at_time(samples, t - half, |s| s.pulse_energy)?;
+        let hi = at_time(samples, t + half, |s| s.pulse_energy)?;
+        if lo > 0.0 && hi > 0.0 {
+            let local = -(hi.ln() - lo.ln()) / (2.0 * half);
+            if local > 2.0 * rate * gamma {
+                return Some(t * gamma);
+            }
+        } else if lo > 0.0 {
+            return Some(t * gamma);
+        }
+        t += step;
+    }
+    None
+}
+
+/// The first time (in units of 1/gamma) at which the backscattered energy
+/// exceeds the pulse energy, interpolated between samples.
+pub fn t_backscatter_exceeds_pulse(samples: &[Sample], gamma: f64) -> Option<f64> {
+    let d = |s: &Sample| s.back_energy - s.pulse_energy;
+    let i = samples.iter().position(|s| d(s) > 0.0)?;
+    if i == 0 {
+        return Some(0.0);
+    }
+    let (a, b) = (&samples[i - 1], &samples[i]);
+    let w = -d(a) / (d(b) - d(a));
+    Some((a.t + w * (b.t - a.t)) * gamma)
+}

@@ -1,0 +1,6 @@
+//! Analysis: `Trace -> numbers and tables`, pure. Fits, energy-budget
+//! quantities, scaled profiles and ejection velocities. Plotting, files and
+//! the paper's closed forms are left to others.
+
+pub mod energy;
+pub mod fit;

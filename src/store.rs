@@ -1,0 +1,355 @@
+//! The only module that knows on-disk formats: atomic writes, CSV and Parquet
+//! tables (through polars), JSON records, the run cache and provenance. Figure
+//! logic, physics and plotting are left to others.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use polars::prelude::*;
+use serde::{de::DeserializeOwned, Serialize};
+use sha2::{Digest, Sha256};
+use thiserror::Error;
+
+use crate::ledger::Provenance;
+use crate::sim::{RunSpec, Trace};
+use crate::table::{Column as TColumn, Table};
+
+#[derive(Debug, Error)]
+pub enum StoreError {
+    #[error("cannot write {path}: {source}")]
+    Write {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("cannot read {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("malformed {path}: {message}")]
+    Format { path: String, message: String },
+    #[error("table error for {path}: {message}")]
+    Table { path: String, message: String },
+}
+
+fn werr(path: &Path, source: std::io::Error) -> StoreError {
+    StoreError::Write {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// Write `bytes` to `path` atomically: a temporary file beside it, flushed, then
+/// renamed over it, so a reader (or a killed run) never sees half a file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| werr(path, e))?;
+    }
+    let name = path
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(werr(path, e));
+    }
+    Ok(())
+}
+
+/// Check that `path` can be written (its folder exists or can be made, and is
+/// writable) before any work starts.
+pub fn check_writable(path: &Path) -> Result<(), StoreError> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    if path.is_dir() {
+        return Err(werr(path, std::io::Error::other("is a directory")));
+    }
+    if !dir.exists() {
+        return Err(werr(
+            path,
+            std::io::Error::other("its folder does not exist"),
+        ));
+    }
+    let probe = dir.join(format!(".granchain-probe-{}", std::process::id()));
+    std::fs::File::create(&probe).map_err(|e| werr(path, e))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), StoreError> {
+    let mut s = serde_json::to_string_pretty(value).map_err(|e| StoreError::Format {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    s.push('\n');
+    write_atomic(path, s.as_bytes())
+}
+
+pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T, StoreError> {
+    let text = std::fs::read_to_string(path).map_err(|e| StoreError::Read {
+        path: path.display().to_string(),
+        source: e,
+    })?;
+    serde_json::from_str(&text).map_err(|e| StoreError::Format {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+fn to_frame(table: &Table, path: &Path) -> Result<DataFrame, StoreError> {
+    let cols: Vec<polars::prelude::Column> = table
+        .columns
+        .iter()
+        .map(|(name, c)| match c {
+            TColumn::F64(v) => polars::prelude::Column::new(name.as_str().into(), v),
+            TColumn::Str(v) => polars::prelude::Column::new(name.as_str().into(), v),
+        })
+        .collect();
+    DataFrame::new_infer_height(cols).map_err(|e| StoreError::Table {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+/// Write a table as CSV, preceded by `# ` comment lines saying how it was made.
+pub fn write_csv(path: &Path, table: &Table, header: &[String]) -> Result<(), StoreError> {
+    let mut df = to_frame(table, path)?;
+    let mut buf = Vec::new();
+    for line in header {
+        buf.extend_from_slice(format!("# {line}\n").as_bytes());
+    }
+    CsvWriter::new(&mut buf)
+        .finish(&mut df)
+        .map_err(|e| StoreError::Table {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+    write_atomic(path, &buf)
+}
+
+/// Write a table as Parquet with `metadata` as file-level key/value pairs.
+pub fn write_parquet(
+    path: &Path,
+    table: &Table,
+    metadata: Vec<(String, String)>,
+) -> Result<(), StoreError> {
+    let mut df = to_frame(table, path)?;
+    let mut buf = Vec::new();
+    ParquetWriter::new(&mut buf)
+        .with_key_value_metadata(Some(KeyValueMetadata::from_static(metadata)))
+        .finish(&mut df)
+        .map_err(|e| StoreError::Table {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+    write_atomic(path, &buf)
+}
+
+/// Read back a CSV written by [`write_csv`] (comment lines skipped): column
+/// names and the numeric columns as f64 (text columns are dropped).
+pub fn read_csv_numeric(path: &Path) -> Result<Vec<(String, Vec<f64>)>, StoreError> {
+    let fail = |m: String| StoreError::Table {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let df = CsvReadOptions::default()
+        .with_parse_options(CsvParseOptions::default().with_comment_prefix(Some("#")))
+        .try_into_reader_with_file_path(Some(path.to_path_buf()))
+        .map_err(|e| fail(e.to_string()))?
+        .finish()
+        .map_err(|e| fail(e.to_string()))?;
+    let mut out = Vec::new();
+    for col in df.columns() {
+        if let Ok(ca) = col.cast(&DataType::Float64) {
+            if col.dtype().is_primitive_numeric() {
+                let v: Vec<f64> = ca
+                    .f64()
+                    .map_err(|e| fail(e.to_string()))?
+                    .into_no_null_iter()
+                    .collect();
+                out.push((col.name().to_string(), v));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Hash of the simulator's own source: a change in `src/sim/` changes every
+/// cache key, a change anywhere else (plotting, analysis) does not.
+pub fn sim_source_hash() -> String {
+    const SOURCES: [&str; 5] = [
+        include_str!("sim/mod.rs"),
+        include_str!("sim/kernel.rs"),
+        include_str!("sim/observe.rs"),
+        include_str!("sim/spec.rs"),
+        include_str!("sim/reference.rs"),
+    ];
+    let mut h = Sha256::new();
+    for s in SOURCES {
+        h.update(s.as_bytes());
+        h.update([0u8]);
+    }
+    hex(&h.finalize())
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The run cache: one JSON file per run under `dir`, keyed by the full run
+/// specification and the simulator's source hash.
+#[derive(Debug, Clone)]
+pub struct Cache {
+    pub dir: PathBuf,
+    source_hash: String,
+}
+
+impl Cache {
+    pub fn new(dir: impl Into<PathBuf>) -> Self {
+        Cache {
+            dir: dir.into(),
+            source_hash: sim_source_hash(),
+        }
+    }
+
+    pub fn key(&self, spec: &RunSpec) -> String {
+        let mut h = Sha256::new();
+        h.update(self.source_hash.as_bytes());
+        h.update(
+            serde_json::to_string(spec)
+                .expect("run spec serialises")
+                .as_bytes(),
+        );
+        hex(&h.finalize())[..32].to_string()
+    }
+
+    pub fn path(&self, spec: &RunSpec) -> PathBuf {
+        self.dir.join(format!("run-{}.json", self.key(spec)))
+    }
+
+    /// A cached trace, if there is a complete one for exactly this spec.
+    pub fn load(&self, spec: &RunSpec) -> Option<Trace> {
+        let p = self.path(spec);
+        let t: Trace = read_json(&p).ok()?;
+        (t.spec == *spec).then_some(t)
+    }
+
+    pub fn save(&self, trace: &Trace) -> Result<(), StoreError> {
+        let text = serde_json::to_vec(trace).map_err(|e| StoreError::Format {
+            path: self.path(&trace.spec).display().to_string(),
+            message: e.to_string(),
+        })?;
+        write_atomic(&self.path(&trace.spec), &text)
+    }
+}
+
+fn git(args: &[&str]) -> Option<String> {
+    let out = Command::new("git").args(args).output().ok()?;
+    out.status
+        .success()
+        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+}
+
+/// Versions of the crates that matter, read from Cargo.lock at compile time.
+pub fn crate_versions() -> Vec<(String, String)> {
+    const LOCK: &str = include_str!("../Cargo.lock");
+    const WANTED: [&str; 9] = [
+        "polars",
+        "plotters",
+        "tera",
+        "rayon",
+        "serde",
+        "spec_math",
+        "quadrature",
+        "clap",
+        "dejavu",
+    ];
+    let mut out = Vec::new();
+    let mut name: Option<&str> = None;
+    for line in LOCK.lines() {
+        if let Some(n) = line.strip_prefix("name = ") {
+            name = Some(n.trim_matches('"'));
+        } else if let (Some(v), Some(n)) = (line.strip_prefix("version = "), name) {
+            if WANTED.contains(&n) {
+                out.push((n.to_string(), v.trim_matches('"').to_string()));
+            }
+            name = None;
+        }
+    }
+    out
+}
+
+fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown cpu".into());
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    format!(
+        "{cpu}, {cores} cores, {} {}",
+        std::env::consts::OS,
+        std::env::consts::ARCH
+    )
+}
+
+fn now_utc() -> String {
+    Command::new("date")
+        .args(["-u", "+%Y-%m-%dT%H:%M:%SZ"])
+        .output()
+        .ok()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// Where this invocation's outputs come from.
+pub fn provenance(command: &str, quick: bool) -> Provenance {
+    let commit = git(&["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into());
+    let dirty = git(&["status", "--porcelain", "--untracked-files=no"])
+        .map(|s| !s.is_empty())
+        .unwrap_or(false);
+    Provenance {
+        tool: "granchain".into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        git_commit: commit,
+        git_dirty: dirty,
+        date: now_utc(),
+        command: command.into(),
+        quick,
+        machine: machine(),
+        threads: rayon::current_num_threads(),
+        crates: crate_versions(),
+    }
+}
+
+/// The comment lines every generated CSV starts with.
+pub fn provenance_header(p: &Provenance, params: &str) -> Vec<String> {
+    vec![
+        format!(
+            "generated by {} {} (commit {}{}) on {}",
+            p.tool,
+            p.version,
+            p.git_commit,
+            if p.git_dirty { ", dirty" } else { "" },
+            p.date
+        ),
+        format!("command: {}", p.command),
+        format!("parameters: {params}"),
+    ]
+}

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Real-browser check of a report: installs Debian's Chromium and the pinned
+# playwright-core driver if they are missing (never a browser of the driver's
+# own), then opens the report headless and keeps a screenshot.
+# Usage: tests/browser/run.sh REPORT.html SCREENSHOT.png
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+report=$1
+shot=$2
+if [ ! -x /usr/bin/chromium ]; then
+  echo "installing chromium (Debian package)" >&2
+  if [ "$(id -u)" = 0 ]; then sudo=""; else sudo="sudo"; fi
+  $sudo apt-get update -qq >/dev/null
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq chromium >/dev/null
+fi
+if ! command -v node >/dev/null; then
+  echo "browser check needs node (Node.js 20+)" >&2
+  exit 1
+fi
+if [ ! -d "$here/node_modules/playwright-core" ]; then
+  (cd "$here" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --silent --no-audit --no-fund)
+fi
+mkdir -p "$(dirname "$shot")"
+node "$here/check.mjs" "$report" "$shot"
