@@ -17,7 +17,7 @@ fn run<Lw: Law>(law: Lw) -> (f64, f64) {
     let mut x = vec![0.0f64; L];
     let mut u = vec![0.0f64; L];
     u[0] = 1.0 / c.q;
-    let mut events = Vec::new();
+    let mut rec = kernel::Recorder::default();
     let start = Instant::now();
     let mut s = 0.0;
     for n in 0..STEPS {
@@ -30,7 +30,7 @@ fn run<Lw: Law>(law: Lw) -> (f64, f64) {
             n,
             n as f64 * DT,
             GAMMA,
-            &mut events,
+            &mut rec,
         );
     }
     let secs = start.elapsed().as_secs_f64();

@@ -2,5 +2,6 @@
 //! quantities, scaled profiles and ejection velocities. Plotting, files and
 //! the paper's closed forms are left to others.
 
+pub mod ejection;
 pub mod energy;
 pub mod fit;

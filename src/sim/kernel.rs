@@ -138,11 +138,81 @@ pub struct Opening {
     pub v: f64,
 }
 
+/// A granule's first velocity minimum after its velocity peak: the velocity it
+/// keeps once the pulse has passed it (the second reading of "moment of
+/// ejection"). Located inside the step by the parabola through the three
+/// synchronised velocities around the minimum.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Minimum {
+    /// The granule, numbered from 1.
+    pub granule: usize,
+    pub t: f64,
+    pub v: f64,
+}
+
+/// What the event-recording kernel records: contact openings and each
+/// granule's first velocity minimum after its peak. Per-granule state is
+/// struct-of-arrays, sized once per run.
+#[derive(Debug, Default)]
+pub struct Recorder {
+    pub openings: Vec<Opening>,
+    pub minima: Vec<Minimum>,
+    /// w = v/q of the previous two steps, per granule.
+    prev: Vec<f64>,
+    prev2: Vec<f64>,
+    /// 0: rising towards the peak, 1: falling towards the minimum, 2: done.
+    phase: Vec<u8>,
+}
+
+impl Recorder {
+    pub fn new(len: usize) -> Self {
+        Recorder {
+            openings: Vec::new(),
+            minima: Vec::new(),
+            prev: vec![0.0; len],
+            prev2: vec![0.0; len],
+            phase: vec![0; len],
+        }
+    }
+
+    #[inline(always)]
+    fn track(&mut self, k: usize, w: f64, c: &Coeffs, t_n: f64) {
+        let (p1, p2) = (self.prev[k], self.prev2[k]);
+        match self.phase[k] {
+            0 if w < p1 => self.phase[k] = 1,
+            1 if w > p1 => {
+                self.phase[k] = 2;
+                self.minima.push(vertex(k, p2, p1, w, c, t_n));
+            }
+            _ => {}
+        }
+        self.prev2[k] = p1;
+        self.prev[k] = w;
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn vertex(k: usize, y0: f64, y1: f64, y2: f64, c: &Coeffs, t_n: f64) -> Minimum {
+    let curv = y0 - 2.0 * y1 + y2;
+    let (delta, y) = if curv > 0.0 {
+        let d = (y0 - y2) / (2.0 * curv);
+        (d, y1 - (y2 - y0) * (y2 - y0) / (8.0 * curv))
+    } else {
+        (0.0, y1)
+    };
+    Minimum {
+        granule: k + 1,
+        t: t_n - c.h + delta * c.h,
+        v: c.q * y,
+    }
+}
+
 /// One step of granules `0..=end` (0-based). Granules beyond `end` are at rest
 /// at x = 0 and stay exactly so; `end + 1 < x.len()` is their first one.
 /// `t_n` is the time of the current positions. Returns `sum w^2` over the updated
-/// granules (see the module docs). With `EVENTS`, contact openings are pushed
-/// to `events`.
+/// granules (see the module docs). With `EVENTS`, contact openings and
+/// velocity minima go to `rec`.
 #[inline(always)]
 pub fn step<L: Law, const EVENTS: bool>(
     law: L,
@@ -153,7 +223,7 @@ pub fn step<L: Law, const EVENTS: bool>(
     step_index: u64,
     t_n: f64,
     gamma: f64,
-    events: &mut Vec<Opening>,
+    rec: &mut Recorder,
 ) -> f64 {
     let len = x.len();
     assert!(u.len() == len && end < len, "kernel: window out of range");
@@ -185,7 +255,7 @@ pub fn step<L: Law, const EVENTS: bool>(
             for j in 0..4 {
                 let d_prev = d[j] - h * (us[j] - us[j + 1]);
                 if d_prev > 0.0 && d[j] <= 0.0 {
-                    events.push(opening(
+                    rec.openings.push(opening(
                         k + j,
                         d_prev,
                         d[j],
@@ -197,6 +267,7 @@ pub fn step<L: Law, const EVENTS: bool>(
                         gamma,
                     ));
                 }
+                rec.track(k + j, w[j], c, t_n);
             }
         }
         for j in 0..4 {
@@ -221,8 +292,12 @@ pub fn step<L: Law, const EVENTS: bool>(
             let d = x[k] - x[k + 1];
             let d_prev = d - h * (u[k] - u[k + 1]);
             if d_prev > 0.0 && d <= 0.0 {
-                events.push(opening(k, d_prev, d, w, a, c, step_index, t_n, gamma));
+                rec.openings
+                    .push(opening(k, d_prev, d, w, a, c, step_index, t_n, gamma));
             }
+        }
+        if EVENTS {
+            rec.track(k, w, c, t_n);
         }
         tail += w * w;
         let un = q2 * w + hh * a;

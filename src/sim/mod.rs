@@ -9,11 +9,13 @@ pub mod observe;
 pub mod reference;
 pub mod spec;
 
-pub use kernel::Opening;
+pub use kernel::{Minimum, Opening};
 pub use observe::{EnergySeries, Observer, RunStats, Sample, Snapshot, Snapshots, Trace, View};
 pub use spec::{ForceLaw, RunSpec, SimError};
 
-use kernel::{Coeffs, Harmonic, HertzGeneral, HertzLinear, HertzQuadratic, HertzThreeHalves, Law};
+use kernel::{
+    Coeffs, Harmonic, HertzGeneral, HertzLinear, HertzQuadratic, HertzThreeHalves, Law, Recorder,
+};
 
 /// Called at stops with (steps done, steps in all).
 pub type Progress<'a> = &'a (dyn Fn(u64, u64) + Sync);
@@ -32,7 +34,7 @@ pub fn simulate_with_progress(
     let mut energy = EnergySeries::default();
     let mut snaps = Snapshots::new(&spec.snapshot_times, spec.dt);
     let extra: Vec<u64> = snaps.steps().to_vec();
-    let (stats, openings) = {
+    let (stats, rec) = {
         let mut obs: [&mut dyn Observer; 2] = [&mut energy, &mut snaps];
         run(spec, &mut obs, &extra, progress)?
     };
@@ -40,21 +42,22 @@ pub fn simulate_with_progress(
         spec: spec.clone(),
         samples: energy.samples,
         snapshots: snaps.snapshots,
-        openings,
+        openings: rec.openings,
+        minima: rec.minima,
         stats,
     })
 }
 
 /// Run `spec`, calling every observer at each stop: every `sample_interval`
 /// (flagged `is_sample`), at t = 0 and t_end, and at the steps in `extra_stops`.
-/// Returns the work counts and the contact openings (empty unless
+/// Returns the work counts and what the event recorder saw (empty unless
 /// `spec.record_events`).
 pub fn run(
     spec: &RunSpec,
     observers: &mut [&mut dyn Observer],
     extra_stops: &[u64],
     progress: Option<Progress>,
-) -> Result<(RunStats, Vec<Opening>), SimError> {
+) -> Result<(RunStats, Recorder), SimError> {
     spec.validate()?;
     let n = spec.n;
     match spec.law {
@@ -90,7 +93,7 @@ fn drive<L: Law>(
     observers: &mut [&mut dyn Observer],
     extra_stops: &[u64],
     progress: Option<Progress>,
-) -> Result<(RunStats, Vec<Opening>), SimError> {
+) -> Result<(RunStats, Recorder), SimError> {
     if spec.record_events {
         drive_inner::<L, true>(law, spec, observers, extra_stops, progress)
     } else {
@@ -111,7 +114,7 @@ fn drive_inner<L: Law, const EVENTS: bool>(
     observers: &mut [&mut dyn Observer],
     extra_stops: &[u64],
     progress: Option<Progress>,
-) -> Result<(RunStats, Vec<Opening>), SimError> {
+) -> Result<(RunStats, Recorder), SimError> {
     let len = spec.granules();
     let c = Coeffs::new(spec.dt, spec.gamma);
     let mut x = vec![0.0f64; len];
@@ -127,7 +130,11 @@ fn drive_inner<L: Law, const EVENTS: bool>(
     let half_step_loss = 0.5 * (1.0 - c.q2);
     let mut dissipated_steps = 0.0f64;
     let mut s0 = None;
-    let mut events = Vec::new();
+    let mut rec = if EVENTS {
+        Recorder::new(len)
+    } else {
+        Recorder::default()
+    };
     let mut stats = RunStats::default();
     let mut v_sync = vec![0.0f64; len];
     let mut a_buf = vec![0.0f64; len];
@@ -137,15 +144,7 @@ fn drive_inner<L: Law, const EVENTS: bool>(
         while cur < stop {
             let t_n = cur as f64 * spec.dt;
             let s = kernel::step::<L, EVENTS>(
-                law,
-                &c,
-                &mut x,
-                &mut u,
-                end,
-                cur,
-                t_n,
-                spec.gamma,
-                &mut events,
+                law, &c, &mut x, &mut u, end, cur, t_n, spec.gamma, &mut rec,
             );
             if !s.is_finite() {
                 return Err(SimError::NonFinite {
@@ -204,5 +203,5 @@ fn drive_inner<L: Law, const EVENTS: bool>(
     }
     stats.steps = total;
     stats.reached = end + 1;
-    Ok((stats, events))
+    Ok((stats, rec))
 }

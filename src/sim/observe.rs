@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::kernel::Opening;
+use super::kernel::{Minimum, Opening};
 use super::spec::RunSpec;
 
 /// A synchronised view of the chain at time `t`: positions and velocities at
@@ -170,6 +170,9 @@ pub struct Trace {
     pub spec: RunSpec,
     pub samples: Vec<Sample>,
     pub snapshots: Vec<Snapshot>,
+    /// Every contact opening (re-openings included), in time order.
     pub openings: Vec<Opening>,
+    /// Each granule's first velocity minimum after its peak, in time order.
+    pub minima: Vec<Minimum>,
     pub stats: RunStats,
 }
