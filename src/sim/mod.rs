@@ -108,6 +108,44 @@ fn first_non_finite(x: &[f64], u: &[f64]) -> usize {
         .unwrap_or(0)
 }
 
+/// Flush-to-zero and denormals-are-zero for the duration of a run, on this
+/// thread only. The precursor ahead of the pulse decays to the smallest
+/// doubles; subnormal arithmetic there costs up to 2x, for values below 2e-308
+/// that no observable can see. The mode is per thread and set the same way for
+/// every run, so results stay deterministic and independent of the thread count.
+pub(crate) struct FlushDenormals {
+    #[cfg(target_arch = "x86_64")]
+    saved: u32,
+}
+
+impl FlushDenormals {
+    #[allow(deprecated)]
+    pub(crate) fn new() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_mm_getcsr, _mm_setcsr};
+            // SAFETY: reading and writing MXCSR only changes this thread's
+            // floating-point modes; 0x8040 sets FTZ (bit 15) and DAZ (bit 6).
+            let saved = unsafe { _mm_getcsr() };
+            unsafe { _mm_setcsr(saved | 0x8040) };
+            FlushDenormals { saved }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        FlushDenormals {}
+    }
+}
+
+impl Drop for FlushDenormals {
+    #[allow(deprecated)]
+    fn drop(&mut self) {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: restores the modes saved in `new`.
+        unsafe {
+            std::arch::x86_64::_mm_setcsr(self.saved)
+        };
+    }
+}
+
 fn drive_inner<L: Law, const EVENTS: bool>(
     law: L,
     spec: &RunSpec,
@@ -115,6 +153,7 @@ fn drive_inner<L: Law, const EVENTS: bool>(
     extra_stops: &[u64],
     progress: Option<Progress>,
 ) -> Result<(RunStats, Recorder), SimError> {
+    let _modes = FlushDenormals::new();
     let len = spec.granules();
     let c = Coeffs::new(spec.dt, spec.gamma);
     let mut x = vec![0.0f64; len];

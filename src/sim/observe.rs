@@ -47,6 +47,9 @@ pub struct Sample {
     /// Granule with the largest velocity, numbered from 1.
     pub k_max: usize,
     pub v_max: f64,
+    /// Full width at half maximum of the velocity pulse around `k_max`, in
+    /// granules (half-maximum crossings interpolated linearly).
+    pub width: f64,
     /// First granule of the forward pulse, numbered from 1.
     pub pulse_tail: usize,
     /// Total momentum, sum of velocities.
@@ -82,6 +85,32 @@ pub fn pulse_split(v: &[f64], end: usize) -> (usize, usize) {
     (k_max, tail)
 }
 
+/// Full width at half maximum of `v` around its maximum at `k_max` (0-based).
+pub fn half_max_width(v: &[f64], k_max: usize, end: usize) -> f64 {
+    let half = 0.5 * v[k_max];
+    let mut l = k_max;
+    while l > 0 && v[l - 1] > half {
+        l -= 1;
+    }
+    let left = if l > 0 {
+        let (a, b) = (v[l - 1], v[l]);
+        (l - 1) as f64 + (half - a) / (b - a)
+    } else {
+        0.0
+    };
+    let mut r = k_max;
+    while r < end && v[r + 1] > half {
+        r += 1;
+    }
+    let right = if r < end {
+        let (a, b) = (v[r], v[r + 1]);
+        r as f64 + (a - half) / (a - b)
+    } else {
+        end as f64
+    };
+    right - left
+}
+
 /// Records the energy budget, its pulse/backscatter split, the peak and the
 /// momentum at every sampling stop.
 #[derive(Default)]
@@ -114,6 +143,7 @@ impl Observer for EnergySeries {
             back_energy: energy - pulse_energy,
             k_max: k_max + 1,
             v_max: view.v[k_max],
+            width: half_max_width(view.v, k_max, view.end),
             pulse_tail: tail + 1,
             momentum,
         });

@@ -35,6 +35,8 @@ fn accelerations(spec: &RunSpec, x: &[f64], a: &mut [f64]) {
 /// velocity and position passes, no blocking, no skipping, `powf` throughout.
 pub fn integrate(spec: &RunSpec) -> Result<(Vec<f64>, Vec<f64>), SimError> {
     spec.validate()?;
+    // The same floating-point mode as the fast path (flush subnormals to zero).
+    let _modes = super::FlushDenormals::new();
     let l = spec.granules();
     let h = spec.dt;
     let q = (-0.5 * spec.gamma * h).exp();
