@@ -5,6 +5,9 @@
 //! `pipeline` runs the simulations and writes the files.
 
 pub mod fig01_energy;
+pub mod fig02_scaling;
+pub mod fig03_corrected;
+pub mod fig04_backscatter;
 pub mod runs;
 
 use std::collections::HashMap;
@@ -137,7 +140,12 @@ pub trait Stage: Sync {
 
 /// Every stage, in paper order.
 pub fn registry() -> Vec<&'static dyn Stage> {
-    vec![&fig01_energy::Fig01]
+    vec![
+        &fig01_energy::Fig01,
+        &fig02_scaling::Fig02,
+        &fig03_corrected::Fig03,
+        &fig04_backscatter::Fig04,
+    ]
 }
 
 /// The stages named in `only` (all when empty), in paper order.

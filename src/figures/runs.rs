@@ -39,14 +39,18 @@ pub fn t_end(gamma: f64, mode: Mode) -> f64 {
     }
 }
 
-/// The cylinder (n = 2) run at friction `gamma` and time step `dt`.
-pub fn cylinder(gamma: f64, dt: f64, mode: Mode) -> RunSpec {
-    let snaps: &[f64] = match (mode.quick, mode.tiny) {
+/// Snapshot times of the cylinder runs in `mode`.
+pub fn cylinder_snapshots(mode: Mode) -> &'static [f64] {
+    match (mode.quick, mode.tiny) {
         (_, true) => &TINY_CYL_SNAPSHOTS,
         (true, false) => &QUICK_CYL_SNAPSHOTS,
         (false, false) => &CYL_SNAPSHOTS,
-    };
-    chain_run(2.0, gamma, dt, t_end(gamma, mode), snaps)
+    }
+}
+
+/// The cylinder (n = 2) run at friction `gamma` and time step `dt`.
+pub fn cylinder(gamma: f64, dt: f64, mode: Mode) -> RunSpec {
+    chain_run(2.0, gamma, dt, t_end(gamma, mode), cylinder_snapshots(mode))
 }
 
 /// Both time steps of the cylinder run at `gamma`.

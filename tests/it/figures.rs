@@ -103,6 +103,9 @@ macro_rules! stage_tests {
 
 stage_tests! {
     fig01_end_to_end => "fig01",
+    fig02_end_to_end => "fig02",
+    fig03_end_to_end => "fig03",
+    fig04_end_to_end => "fig04",
 }
 
 #[test]
