@@ -30,6 +30,15 @@ pub const GAMMA_T_MAX: f64 = 2.0;
 
 const READING: Reading = Reading::ContactOpening;
 
+/// The friction claims' gamma; tiny mode (runs to t = 150) needs a larger one.
+fn claim_gamma(mode: Mode) -> f64 {
+    if mode.tiny {
+        0.05
+    } else {
+        GAMMA_CLAIM
+    }
+}
+
 pub struct Fig04;
 
 fn ej(tr: &Trace) -> Vec<Ejection> {
@@ -239,7 +248,7 @@ impl Stage for Fig04 {
         )];
 
         // cyl.vb_friction_ratio: v_b / eq:vfsubb at gamma t = 2.
-        let gc = if mode.tiny { 0.05 } else { GAMMA_CLAIM };
+        let gc = claim_gamma(mode);
         let ratio = |dt: f64| -> Result<f64, FigureError> {
             let tr = set.get(id, &runs::cylinder(gc, dt, mode))?;
             let t0 = GAMMA_T_RATIO / gc;
