@@ -81,9 +81,12 @@ impl Stage for Fig04 {
     }
 
     fn runs(&self, mode: Mode) -> Vec<RunSpec> {
-        GAMMAS
-            .iter()
-            .flat_map(|&g| runs::cylinder_pair(g, mode))
+        let mut g = GAMMAS.to_vec();
+        if !g.contains(&claim_gamma(mode)) {
+            g.push(claim_gamma(mode));
+        }
+        g.into_iter()
+            .flat_map(|g| runs::cylinder_pair(g, mode))
             .collect()
     }
 
