@@ -9,6 +9,7 @@ pub mod fig02_scaling;
 pub mod fig03_corrected;
 pub mod fig04_backscatter;
 pub mod runs;
+pub mod theory_stage;
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -145,6 +146,7 @@ pub fn registry() -> Vec<&'static dyn Stage> {
         &fig02_scaling::Fig02,
         &fig03_corrected::Fig03,
         &fig04_backscatter::Fig04,
+        &theory_stage::TheoryStage,
     ]
 }
 

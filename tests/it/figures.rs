@@ -106,6 +106,7 @@ stage_tests! {
     fig02_end_to_end => "fig02",
     fig03_end_to_end => "fig03",
     fig04_end_to_end => "fig04",
+    theory_end_to_end => "theory",
 }
 
 #[test]

@@ -3,6 +3,7 @@
 //! tiny parameters. Slow tests run only with GRANCHAIN_SLOW=1.
 
 mod figures;
+mod harmonic;
 mod plot;
 mod report;
 mod sim;
