@@ -26,7 +26,7 @@ pub const WINDOW: (f64, f64) = (-1.8558, 3.0);
 
 /// Time range of the frictionless power-law and speed fits (FIGURES.md: t = 125..2000).
 pub const T_FIT: (f64, f64) = (125.0, 2000.0);
-pub const QUICK_T_FIT: (f64, f64) = (25.0, 400.0);
+pub const QUICK_T_FIT: (f64, f64) = (125.0, 1000.0);
 pub const TINY_T_FIT: (f64, f64) = (20.0, 150.0);
 /// Hinch & Saint-Jean's numerical pulse energy fraction, quoted by the paper.
 pub const HSJ_PULSE_FRACTION: f64 = 0.962;

@@ -26,9 +26,10 @@ pub const DT: f64 = 0.01;
 /// The second time step: each number is computed at both, and their difference
 /// is its numerical uncertainty.
 pub const DT2: f64 = 0.02;
-/// Time steps in quick mode (CI): coarser, still well inside the stability limit.
-pub const QUICK_DT: f64 = 0.02;
-pub const QUICK_DT2: f64 = 0.04;
+/// Time steps in quick mode (CI): the full mode's, so that the dt-convergence
+/// numbers CI checks are the reproduction's own; quick mode shortens runs instead.
+pub const QUICK_DT: f64 = DT;
+pub const QUICK_DT2: f64 = DT2;
 
 #[derive(Debug, Error)]
 pub enum FigureError {

@@ -11,12 +11,12 @@ pub const T_FRICTIONLESS: f64 = 2000.0;
 /// Friction runs last until gamma t = 20 (the pulse is gone well before).
 pub const GAMMA_T_END: f64 = 20.0;
 /// Quick mode: frictionless runs end here and friction runs at most here.
-pub const QUICK_T_FRICTIONLESS: f64 = 400.0;
-pub const QUICK_T_CAP: f64 = 2000.0;
+pub const QUICK_T_FRICTIONLESS: f64 = 1000.0;
+pub const QUICK_T_CAP: f64 = 4000.0;
 
 /// Snapshot times of the cylinder runs (the scaled-profile figures 2 and 3).
 pub const CYL_SNAPSHOTS: [f64; 5] = [125.0, 250.0, 500.0, 1000.0, 2000.0];
-pub const QUICK_CYL_SNAPSHOTS: [f64; 4] = [50.0, 100.0, 200.0, 400.0];
+pub const QUICK_CYL_SNAPSHOTS: [f64; 4] = [125.0, 250.0, 500.0, 1000.0];
 pub const TINY_CYL_SNAPSHOTS: [f64; 3] = [40.0, 80.0, 150.0];
 
 /// Tiny mode: every run ends by this time.
