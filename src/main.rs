@@ -47,6 +47,9 @@ enum Cmd {
         /// Output root for data/, figures/ and report/.
         #[arg(long, default_value = ".")]
         out: PathBuf,
+        /// Tiny runs that only exercise the plumbing (tests).
+        #[arg(long, hide = true)]
+        tiny: bool,
     },
     /// Write report/index.html from data/claims.json and the figure metadata.
     #[command(after_help = "Example:\n  granchain report\n  granchain report --out target/quick")]
@@ -201,7 +204,7 @@ fn simulate(args: &SimulateArgs) -> Result<()> {
     Ok(())
 }
 
-fn figures(only: Vec<String>, quick: bool, out: &Path) -> Result<()> {
+fn figures(only: Vec<String>, quick: bool, tiny: bool, out: &Path) -> Result<()> {
     granchain::figures::select(&only)?;
     std::fs::create_dir_all(out)
         .with_context(|| format!("cannot create output folder {}", out.display()))?;
@@ -209,7 +212,7 @@ fn figures(only: Vec<String>, quick: bool, out: &Path) -> Result<()> {
         root: out.to_path_buf(),
         only,
         quick,
-        tiny: false,
+        tiny,
         command: command_line(),
     };
     let pb = ProgressBar::hidden();
@@ -365,7 +368,12 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Cmd::Simulate(args) => simulate(&args),
-        Cmd::Figures { only, quick, out } => figures(only, quick, &out),
+        Cmd::Figures {
+            only,
+            quick,
+            out,
+            tiny,
+        } => figures(only, quick, tiny, &out),
         Cmd::Report { out } => pipeline::write_report(&out)
             .map(|p| eprintln!("wrote {}", p.display()))
             .map_err(Into::into),

@@ -146,6 +146,10 @@ pub fn run_figures(
     };
     let data = data_dir(&opts.root);
     let cache = Cache::new(data.join("cache"));
+    // A run killed mid-write leaves its temporary file (never the real one):
+    // sweep those before starting.
+    store::remove_temporaries(&data);
+    store::remove_temporaries(&cache.dir);
     let prov = store::provenance(&opts.command, opts.quick || opts.tiny);
 
     // Every run any selected stage needs, once, most expensive first so the

@@ -64,6 +64,19 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
     Ok(())
 }
 
+/// Remove the temporary files [`write_atomic`] leaves behind when a process is
+/// killed between creating and renaming them (`.<name>.<pid>.tmp`).
+pub fn remove_temporaries(dir: &Path) {
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.starts_with('.') && name.ends_with(".tmp") {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
 /// Check that `path` can be written (its folder exists or can be made, and is
 /// writable) before any work starts.
 pub fn check_writable(path: &Path) -> Result<(), StoreError> {

@@ -31,12 +31,20 @@ pub fn simulate_with_progress(
     progress: Option<Progress>,
 ) -> Result<Trace, SimError> {
     spec.validate()?;
+    simulate_unchecked(spec, progress)
+}
+
+/// [`simulate`] without validating `spec` first: only for tests of the run-time
+/// checks (non-finite state, a moving far end), which validation would
+/// otherwise never let a run reach.
+#[doc(hidden)]
+pub fn simulate_unchecked(spec: &RunSpec, progress: Option<Progress>) -> Result<Trace, SimError> {
     let mut energy = EnergySeries::default();
     let mut snaps = Snapshots::new(&spec.snapshot_times, spec.dt);
     let extra: Vec<u64> = snaps.steps().to_vec();
     let (stats, rec) = {
         let mut obs: [&mut dyn Observer; 2] = [&mut energy, &mut snaps];
-        run(spec, &mut obs, &extra, progress)?
+        run_unvalidated(spec, &mut obs, &extra, progress)?
     };
     Ok(Trace {
         spec: spec.clone(),
@@ -59,6 +67,15 @@ pub fn run(
     progress: Option<Progress>,
 ) -> Result<(RunStats, Recorder), SimError> {
     spec.validate()?;
+    run_unvalidated(spec, observers, extra_stops, progress)
+}
+
+fn run_unvalidated(
+    spec: &RunSpec,
+    observers: &mut [&mut dyn Observer],
+    extra_stops: &[u64],
+    progress: Option<Progress>,
+) -> Result<(RunStats, Recorder), SimError> {
     let n = spec.n;
     match spec.law {
         spec::ForceLaw::Harmonic => drive(Harmonic, spec, observers, extra_stops, progress),

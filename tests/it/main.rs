@@ -2,9 +2,11 @@
 //! against independent values, analysis, and every figure stage end to end on
 //! tiny parameters. Slow tests run only with GRANCHAIN_SLOW=1.
 
+mod cli;
 mod figures;
 mod harmonic;
 mod plot;
 mod report;
+mod robust;
 mod sim;
 mod theory;

@@ -1,0 +1,311 @@
+//! Bad input at the command line: each case exits non-zero with one line that
+//! names the parameter and what is allowed, and leaves no file behind.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_granchain"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("granchain-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&p);
+    std::fs::create_dir_all(&p).unwrap();
+    p
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .map(|r| {
+            r.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+/// Run with `args` in a fresh folder; assert failure, a one-line message
+/// containing every `needles`, and an untouched folder (but for `keep`).
+fn fails(name: &str, args: &[&str], keep: &[&str], needles: &[&str]) {
+    let dir = scratch(name);
+    for k in keep {
+        if let Some((file, text)) = k.split_once('=') {
+            std::fs::write(dir.join(file), text).unwrap();
+        }
+    }
+    let before = files_in(&dir);
+    let out = bin().args(args).current_dir(&dir).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{name}: succeeded; stderr: {err}");
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "{name}: expected one line, got: {err}");
+    for n in needles {
+        assert!(
+            lines[0].contains(n),
+            "{name}: {:?} does not mention {n:?}",
+            lines[0]
+        );
+    }
+    assert_eq!(files_in(&dir), before, "{name}: files were left behind");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+const SIM: [&str; 1] = ["simulate"];
+
+fn sim(extra: &[&'static str]) -> Vec<&'static str> {
+    let mut v = SIM.to_vec();
+    v.extend_from_slice(extra);
+    v
+}
+
+#[test]
+fn bad_exponent() {
+    fails(
+        "n-low",
+        &sim(&["--n", "1.5", "--t-end", "10", "--out", "r.parquet"]),
+        &[],
+        &["invalid n = 1.5", ">= 2"],
+    );
+    fails(
+        "n-nan",
+        &sim(&["--n", "NaN", "--t-end", "10", "--out", "r.parquet"]),
+        &[],
+        &["invalid n = NaN", "finite"],
+    );
+}
+
+#[test]
+fn bad_gamma() {
+    fails(
+        "gamma",
+        &sim(&[
+            "--n",
+            "2",
+            "--gamma=-0.1",
+            "--t-end",
+            "10",
+            "--out",
+            "r.parquet",
+        ]),
+        &[],
+        &["invalid gamma = -0.1", ">= 0"],
+    );
+}
+
+#[test]
+fn bad_time_step() {
+    fails(
+        "dt-zero",
+        &sim(&[
+            "--n",
+            "2",
+            "--t-end",
+            "10",
+            "--dt",
+            "0",
+            "--out",
+            "r.parquet",
+        ]),
+        &[],
+        &["invalid dt = 0", "> 0"],
+    );
+    fails(
+        "dt-large",
+        &sim(&[
+            "--n",
+            "2.5",
+            "--t-end",
+            "10",
+            "--dt",
+            "0.9",
+            "--out",
+            "r.parquet",
+        ]),
+        &[],
+        &["invalid dt = 0.9", "stability"],
+    );
+}
+
+#[test]
+fn bad_end_time() {
+    fails(
+        "t-neg",
+        &sim(&["--n", "2", "--t-end=-5", "--out", "r.parquet"]),
+        &[],
+        &["invalid t_end = -5", "> 0"],
+    );
+    fails(
+        "t-inf",
+        &sim(&["--n", "2", "--t-end", "inf", "--out", "r.parquet"]),
+        &[],
+        &["invalid t_end = inf", "finite"],
+    );
+}
+
+#[test]
+fn chain_too_short_and_struck_out_of_range() {
+    fails(
+        "short",
+        &sim(&[
+            "--n",
+            "2",
+            "--t-end",
+            "100",
+            "--granules",
+            "50",
+            "--out",
+            "r.parquet",
+        ]),
+        &[],
+        &["invalid n_granules = 50", "too short"],
+    );
+    fails(
+        "struck",
+        &sim(&[
+            "--n",
+            "2",
+            "--t-end",
+            "10",
+            "--granules",
+            "500",
+            "--struck",
+            "900",
+            "--out",
+            "r.parquet",
+        ]),
+        &[],
+        &["invalid struck = 900"],
+    );
+    fails(
+        "struck0",
+        &sim(&[
+            "--n",
+            "2",
+            "--t-end",
+            "10",
+            "--struck",
+            "0",
+            "--out",
+            "r.parquet",
+        ]),
+        &[],
+        &["invalid struck = 0"],
+    );
+}
+
+#[test]
+fn unknown_figure_and_unknown_flag() {
+    fails(
+        "fig",
+        &["figures", "--only", "fig99"],
+        &[],
+        &["unknown figure id \"fig99\"", "fig01"],
+    );
+    fails(
+        "flag",
+        &sim(&["--n", "2", "--t-end", "10", "--bogus", "--out", "r.parquet"]),
+        &[],
+        &["--bogus"],
+    );
+}
+
+#[test]
+fn malformed_or_unknown_keys_in_a_run_spec() {
+    fails(
+        "toml-bad",
+        &sim(&["--spec", "run.toml", "--out", "r.parquet"]),
+        &["run.toml=n = 2\nt_end = \n"],
+        &["invalid run spec run.toml"],
+    );
+    fails(
+        "toml-key",
+        &sim(&["--spec", "run.toml", "--out", "r.parquet"]),
+        &["run.toml=n = 2\nt_end = 10\ngama = 0.1\n"],
+        &["invalid run spec run.toml", "gama"],
+    );
+    fails(
+        "toml-value",
+        &sim(&["--spec", "run.toml", "--out", "r.parquet"]),
+        &["run.toml=n = 2\nt_end = 10\ngamma = -1.0\n"],
+        &["invalid gamma = -1"],
+    );
+}
+
+#[test]
+fn unwritable_output() {
+    fails(
+        "out-dir",
+        &sim(&[
+            "--n",
+            "2",
+            "--t-end",
+            "10",
+            "--out",
+            "no/such/dir/r.parquet",
+        ]),
+        &[],
+        &["cannot write no/such/dir/r.parquet"],
+    );
+    fails(
+        "out-ext",
+        &sim(&["--n", "2", "--t-end", "10", "--out", "r.csv"]),
+        &[],
+        &["invalid --out r.csv", ".parquet"],
+    );
+}
+
+#[test]
+fn a_good_run_writes_parquet_with_provenance() {
+    let dir = scratch("good");
+    std::fs::write(
+        dir.join("run.toml"),
+        "n = 2.5\ngamma = 0.01\nt_end = 20.0\ndt = 0.01\n",
+    )
+    .unwrap();
+    let out = bin()
+        .args(["simulate", "--spec", "run.toml", "--out", "run.parquet"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(dir.join("run.parquet")).unwrap();
+    assert_eq!(&bytes[..4], b"PAR1");
+    let text = String::from_utf8_lossy(&bytes);
+    assert!(
+        text.contains("granchain.provenance")
+            && text.contains("git_commit")
+            && text.contains("\"gamma\":0.01")
+    );
+    assert_eq!(
+        files_in(&dir),
+        vec!["run.parquet".to_string(), "run.toml".to_string()]
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn every_subcommand_help_shows_an_example() {
+    for sub in [
+        "simulate",
+        "figures",
+        "report",
+        "claims",
+        "check",
+        "bench-figures",
+    ] {
+        let out = bin().args([sub, "--help"]).output().unwrap();
+        assert!(out.status.success());
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            text.contains("Example:") && text.contains(&format!("granchain {sub}")),
+            "{sub} --help: {text}"
+        );
+    }
+}

@@ -1,0 +1,175 @@
+//! Robustness: run-time errors name where they happened, a killed reproduction
+//! resumes to the same ledger with nothing half-written left, results do not
+//! depend on the thread count or the order runs are scheduled in, and a
+//! property test of the energy budget and the momentum law on random chains.
+
+use std::process::Command;
+use std::time::Duration;
+
+use granchain::ledger::Ledger;
+use granchain::pipeline::{self, Options};
+use granchain::sim::{simulate, simulate_unchecked, ForceLaw, RunSpec, SimError};
+use granchain::store;
+use proptest::prelude::*;
+
+use super::figures::temp_root;
+
+#[test]
+fn a_diverging_run_stops_naming_step_time_and_granule() {
+    let mut s = RunSpec::new(2.0, 0.0, 5000.0);
+    s.law = ForceLaw::Harmonic;
+    s.dt = 2.5; // omega_max dt = 5 > 2: Verlet is unstable and overflows
+    s.sample_interval = 5000.0;
+    match simulate_unchecked(&s, None) {
+        Err(e @ SimError::NonFinite { step, t, granule }) => {
+            assert!(step > 1 && (t - step as f64 * s.dt).abs() < 1e-9 && granule >= 1);
+            let msg = e.to_string();
+            assert!(
+                msg.contains(&format!("step {step}"))
+                    && msg.contains(&format!("granule {granule}")),
+                "{msg}"
+            );
+        }
+        other => panic!("expected NonFinite, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_chain_whose_far_end_moves_stops_with_an_error() {
+    let mut s = RunSpec::new(2.0, 0.0, 50.0);
+    s.n_granules = Some(30);
+    assert!(s.validate().is_err());
+    match simulate_unchecked(&s, None) {
+        Err(SimError::FarEndMoved { granule, .. }) => assert_eq!(granule, 30),
+        other => panic!("expected FarEndMoved, got {other:?}"),
+    }
+}
+
+fn claims_of(root: &std::path::Path) -> Vec<(String, Option<f64>, Option<f64>)> {
+    let l: Ledger = store::read_json(&root.join("data/claims.json")).unwrap();
+    l.claims
+        .into_iter()
+        .map(|c| (c.id, c.value, c.value_dt2))
+        .collect()
+}
+
+fn leftovers(dir: &std::path::Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .map(|r| {
+            r.flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.ends_with(".tmp"))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+#[test]
+fn killing_figures_and_starting_again_gives_the_same_ledger() {
+    let reference = temp_root("kill-ref");
+    let run = |root: &std::path::Path| {
+        Command::new(env!("CARGO_BIN_EXE_granchain"))
+            .args(["figures", "--tiny", "--quick", "--out"])
+            .arg(root)
+            .output()
+            .unwrap()
+    };
+    assert!(run(&reference).status.success());
+    let want = claims_of(&reference);
+    for (i, delay_ms) in [30u64, 120, 400].into_iter().enumerate() {
+        let root = temp_root(&format!("kill-{i}"));
+        let mut child = Command::new(env!("CARGO_BIN_EXE_granchain"))
+            .args(["figures", "--tiny", "--quick", "--out"])
+            .arg(&root)
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(delay_ms));
+        let _ = child.kill();
+        let _ = child.wait();
+        let out = run(&root);
+        assert!(
+            out.status.success(),
+            "resume after kill at {delay_ms} ms: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(
+            claims_of(&root),
+            want,
+            "ledger after a kill at {delay_ms} ms differs"
+        );
+        assert!(
+            leftovers(&root.join("data")).is_empty()
+                && leftovers(&root.join("data/cache")).is_empty()
+        );
+        let _ = std::fs::remove_dir_all(&root);
+    }
+    let _ = std::fs::remove_dir_all(&reference);
+}
+
+#[test]
+fn results_are_bit_identical_at_one_and_two_threads() {
+    let mut ledgers = Vec::new();
+    for threads in [1, 2] {
+        let root = temp_root(&format!("threads-{threads}"));
+        let opts = Options {
+            root: root.clone(),
+            only: vec![],
+            quick: true,
+            tiny: true,
+            command: "it".into(),
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| pipeline::run_figures(&opts, &|_| {}))
+            .unwrap();
+        ledgers.push(claims_of(&root));
+        let _ = std::fs::remove_dir_all(&root);
+    }
+    // Option<f64> equality is bitwise for these finite values.
+    assert_eq!(ledgers[0], ledgers[1]);
+}
+
+#[test]
+fn runs_give_the_same_bits_whatever_their_order() {
+    let specs: Vec<RunSpec> = [(2.0, 0.01), (2.5, 0.0), (3.0, 0.02)]
+        .into_iter()
+        .map(|(n, g)| {
+            let mut s = RunSpec::new(n, g, 60.0);
+            s.dt = 0.02;
+            s.record_events = true;
+            s
+        })
+        .collect();
+    let forward: Vec<_> = specs.iter().map(|s| simulate(s).unwrap()).collect();
+    let mut backward: Vec<_> = specs.iter().rev().map(|s| simulate(s).unwrap()).collect();
+    backward.reverse();
+    assert_eq!(forward, backward);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, .. ProptestConfig::default() })]
+    #[test]
+    fn random_chains_keep_the_energy_budget_and_the_momentum_law(
+        n in 2.0f64..4.0,
+        gamma in 0.0f64..0.1,
+        struck in 1usize..20,
+    ) {
+        let mut s = RunSpec::new(n, gamma, 30.0);
+        s.dt = 0.02;
+        s.struck = struck;
+        s.sample_interval = 0.2;
+        let tr = simulate(&s).unwrap();
+        let e0 = s.initial_energy();
+        // Verlet's energy error is bounded by a multiple of (omega_max dt)^2 E0.
+        let bound = 0.5 * (s.max_frequency() * s.dt).powi(2) * e0;
+        for r in &tr.samples {
+            let err = (r.energy + r.dissipated - e0).abs();
+            prop_assert!(err <= bound, "t={} budget error {} > {}", r.t, err, bound);
+            let exact = s.v0 * (-gamma * s.dt * (r.t / s.dt).round()).exp();
+            prop_assert!((r.momentum - exact).abs() <= 1e-12 * exact, "t={} momentum {} vs {}", r.t, r.momentum, exact);
+        }
+    }
+}
