@@ -14,24 +14,15 @@ const DT: f64 = 0.01;
 
 fn run<Lw: Law>(law: Lw) -> (f64, f64) {
     let c = Coeffs::new(DT, GAMMA);
-    let mut x = vec![0.0f64; L];
-    let mut u = vec![0.0f64; L];
+    let mut xb = kernel::AlignedBuf::zeros(L);
+    let mut ub = kernel::AlignedBuf::zeros(L);
+    let (x, u) = (xb.as_mut_slice(), ub.as_mut_slice());
     u[0] = 1.0 / c.q;
     let mut rec = kernel::Recorder::default();
     let start = Instant::now();
     let mut s = 0.0;
     for n in 0..STEPS {
-        s += kernel::step::<Lw, false>(
-            law,
-            &c,
-            &mut x,
-            &mut u,
-            L - 1,
-            n,
-            n as f64 * DT,
-            GAMMA,
-            &mut rec,
-        );
+        s += kernel::step::<Lw, false>(law, &c, x, u, L - 1, n, n as f64 * DT, GAMMA, &mut rec);
     }
     let secs = start.elapsed().as_secs_f64();
     (secs * 1e9 / (L as f64 * STEPS as f64), s)

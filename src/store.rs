@@ -200,7 +200,8 @@ pub fn read_csv_numeric(path: &Path) -> Result<Vec<(String, Vec<f64>)>, StoreErr
 /// Hash of the simulator's own source: a change in `src/sim/` changes every
 /// cache key, a change anywhere else (plotting, analysis) does not.
 pub fn sim_source_hash() -> String {
-    const SOURCES: [&str; 5] = [
+    const SOURCES: [&str; 6] = [
+        include_str!("sim/simd.rs"),
         include_str!("sim/mod.rs"),
         include_str!("sim/kernel.rs"),
         include_str!("sim/observe.rs"),

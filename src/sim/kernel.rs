@@ -22,11 +22,28 @@
 
 /// A contact force law `g(d)` of the overlap `d = x_k - x_{k+1}`. The choice of
 /// law is a type, so it is made once, outside the granule loop.
+/// Which laws have a hand-vectorised kernel (see `sim::simd`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LawKind {
+    Linear,
+    ThreeHalves,
+    Harmonic,
+    Other,
+}
+
 pub trait Law: Copy + Send + Sync {
+    /// Which vector kernel computes this law, if any.
+    const KIND: LawKind = LawKind::Other;
     /// Force the contact exerts (pushing granule k back, k+1 forward).
     fn force(self, d: f64) -> f64;
     /// Energy stored in the contact.
     fn potential(self, d: f64) -> f64;
+    /// The force of a block of contacts; a law may skip work for a block whose
+    /// contacts are all open (the result is the same: zero force).
+    #[inline(always)]
+    fn force_block<const N: usize>(self, d: &[f64; N]) -> [f64; N] {
+        std::array::from_fn(|j| self.force(d[j]))
+    }
 }
 
 /// Hertz with n = 2 (cylinders): `g = max(d, 0)`.
@@ -48,6 +65,7 @@ pub struct HertzGeneral {
 pub struct Harmonic;
 
 impl Law for HertzLinear {
+    const KIND: LawKind = LawKind::Linear;
     #[inline(always)]
     fn force(self, d: f64) -> f64 {
         d.max(0.0)
@@ -58,10 +76,20 @@ impl Law for HertzLinear {
     }
 }
 impl Law for HertzThreeHalves {
+    const KIND: LawKind = LawKind::ThreeHalves;
     #[inline(always)]
     fn force(self, d: f64) -> f64 {
         let d = d.max(0.0);
         d * d.sqrt()
+    }
+    /// Skips the square roots when every contact of the block is open.
+    #[inline(always)]
+    fn force_block<const N: usize>(self, d: &[f64; N]) -> [f64; N] {
+        if d.iter().all(|&x| x <= 0.0) {
+            [0.0; N]
+        } else {
+            std::array::from_fn(|j| self.force(d[j]))
+        }
     }
     fn potential(self, d: f64) -> f64 {
         let d = d.max(0.0);
@@ -89,12 +117,42 @@ impl Law for HertzGeneral {
     }
 }
 impl Law for Harmonic {
+    const KIND: LawKind = LawKind::Harmonic;
     #[inline(always)]
     fn force(self, d: f64) -> f64 {
         d
     }
     fn potential(self, d: f64) -> f64 {
         0.5 * d * d
+    }
+}
+
+/// A zeroed buffer of doubles whose start is aligned to a 64-byte cache line,
+/// so that the vector kernel's blocks of eight never straddle two lines.
+pub struct AlignedBuf {
+    chunks: Vec<Line>,
+    len: usize,
+}
+
+#[derive(Clone, Copy)]
+#[repr(C, align(64))]
+struct Line([f64; 8]);
+
+impl AlignedBuf {
+    pub fn zeros(len: usize) -> Self {
+        AlignedBuf {
+            chunks: vec![Line([0.0; 8]); len.div_ceil(8)],
+            len,
+        }
+    }
+    pub fn as_slice(&self) -> &[f64] {
+        // SAFETY: `chunks` holds at least `len` contiguous, initialised f64s
+        // (`Line` is repr(C) over [f64; 8]).
+        unsafe { std::slice::from_raw_parts(self.chunks.as_ptr() as *const f64, self.len) }
+    }
+    pub fn as_mut_slice(&mut self) -> &mut [f64] {
+        // SAFETY: as in `as_slice`, and `&mut self` makes the borrow unique.
+        unsafe { std::slice::from_raw_parts_mut(self.chunks.as_mut_ptr() as *mut f64, self.len) }
     }
 }
 
@@ -158,10 +216,13 @@ pub struct Recorder {
     pub openings: Vec<Opening>,
     pub minima: Vec<Minimum>,
     /// w = v/q of the previous two steps, per granule.
-    prev: Vec<f64>,
-    prev2: Vec<f64>,
-    /// 0: rising towards the peak, 1: falling towards the minimum, 2: done.
-    phase: Vec<u8>,
+    pub(super) prev: Vec<f64>,
+    pub(super) prev2: Vec<f64>,
+    /// Per block of eight granules (bit j: granule 8b + j): still rising
+    /// towards the velocity peak ...
+    pub(super) seek_peak: Vec<u8>,
+    /// ... or falling towards the first minimum after it. Neither: done.
+    pub(super) seek_min: Vec<u8>,
 }
 
 impl Recorder {
@@ -171,20 +232,28 @@ impl Recorder {
             minima: Vec::new(),
             prev: vec![0.0; len],
             prev2: vec![0.0; len],
-            phase: vec![0; len],
+            seek_peak: vec![0xff; len.div_ceil(8)],
+            seek_min: vec![0; len.div_ceil(8)],
         }
+    }
+
+    #[inline(always)]
+    pub(super) fn track_pub(&mut self, k: usize, w: f64, c: &Coeffs, t_n: f64) {
+        self.track(k, w, c, t_n)
     }
 
     #[inline(always)]
     fn track(&mut self, k: usize, w: f64, c: &Coeffs, t_n: f64) {
         let (p1, p2) = (self.prev[k], self.prev2[k]);
-        match self.phase[k] {
-            0 if w < p1 => self.phase[k] = 1,
-            1 if w > p1 => {
-                self.phase[k] = 2;
-                self.minima.push(vertex(k, p2, p1, w, c, t_n));
+        let (b, bit) = (k >> 3, 1u8 << (k & 7));
+        if self.seek_peak[b] & bit != 0 {
+            if w < p1 {
+                self.seek_peak[b] &= !bit;
+                self.seek_min[b] |= bit;
             }
-            _ => {}
+        } else if self.seek_min[b] & bit != 0 && w > p1 {
+            self.seek_min[b] &= !bit;
+            self.minima.push(vertex(k, p2, p1, w, c, t_n));
         }
         self.prev2[k] = p1;
         self.prev[k] = w;
@@ -193,7 +262,7 @@ impl Recorder {
 
 #[cold]
 #[inline(never)]
-fn vertex(k: usize, y0: f64, y1: f64, y2: f64, c: &Coeffs, t_n: f64) -> Minimum {
+pub(super) fn vertex(k: usize, y0: f64, y1: f64, y2: f64, c: &Coeffs, t_n: f64) -> Minimum {
     let curv = y0 - 2.0 * y1 + y2;
     let (delta, y) = if curv > 0.0 {
         let d = (y0 - y2) / (2.0 * curv);
@@ -208,13 +277,74 @@ fn vertex(k: usize, y0: f64, y1: f64, y2: f64, c: &Coeffs, t_n: f64) -> Minimum 
     }
 }
 
+/// Granules per block of the main loop: one AVX-512 register of doubles.
+const B: usize = 8;
+
 /// One step of granules `0..=end` (0-based). Granules beyond `end` are at rest
 /// at x = 0 and stay exactly so; `end + 1 < x.len()` is their first one.
 /// `t_n` is the time of the current positions. Returns `sum w^2` over the updated
 /// granules (see the module docs). With `EVENTS`, contact openings and
 /// velocity minima go to `rec`.
-#[inline(always)]
+///
+/// On x86-64 with AVX-512, the laws with a vector form run the hand-vectorised
+/// kernel of `sim::simd`, chosen at run time. It computes the same IEEE
+/// operations in the same order (no fused multiply-add), so the results are
+/// bit-identical on either path.
+#[allow(clippy::too_many_arguments)]
+#[inline]
 pub fn step<L: Law, const EVENTS: bool>(
+    law: L,
+    c: &Coeffs,
+    x: &mut [f64],
+    u: &mut [f64],
+    end: usize,
+    step_index: u64,
+    t_n: f64,
+    gamma: f64,
+    rec: &mut Recorder,
+) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if L::KIND != LawKind::Other && has_avx512() {
+        // SAFETY: the CPU supports the features the kernel is compiled for.
+        return unsafe {
+            super::simd::step_avx512::<L, EVENTS>(law, c, x, u, end, step_index, t_n, gamma, rec)
+        };
+    }
+    step_body::<L, EVENTS>(law, c, x, u, end, step_index, t_n, gamma, rec)
+}
+
+/// Whether the AVX-512 kernel can run here (set GRANCHAIN_NO_AVX512 to force
+/// the portable one, e.g. to compare them).
+#[cfg(target_arch = "x86_64")]
+pub fn has_avx512() -> bool {
+    use std::sync::OnceLock;
+    static HAS: OnceLock<bool> = OnceLock::new();
+    *HAS.get_or_init(|| {
+        std::env::var_os("GRANCHAIN_NO_AVX512").is_none()
+            && std::is_x86_feature_detected!("avx512f")
+            && std::is_x86_feature_detected!("avx512dq")
+    })
+}
+
+/// The portable kernel, whatever the CPU (for tests comparing the two paths).
+#[allow(clippy::too_many_arguments)]
+pub fn step_portable<L: Law, const EVENTS: bool>(
+    law: L,
+    c: &Coeffs,
+    x: &mut [f64],
+    u: &mut [f64],
+    end: usize,
+    step_index: u64,
+    t_n: f64,
+    gamma: f64,
+    rec: &mut Recorder,
+) -> f64 {
+    step_body::<L, EVENTS>(law, c, x, u, end, step_index, t_n, gamma, rec)
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn step_body<L: Law, const EVENTS: bool>(
     law: L,
     c: &Coeffs,
     x: &mut [f64],
@@ -228,31 +358,27 @@ pub fn step<L: Law, const EVENTS: bool>(
     let len = x.len();
     assert!(u.len() == len && end < len, "kernel: window out of range");
     let (h, hh, q2) = (c.h, c.half_h, c.q2);
-    let mut acc = [0.0f64; 4];
+    let mut acc = [0.0f64; B];
     let mut g_prev = 0.0f64;
     let mut k = 0usize;
-    // Main part in blocks of four: all four overlaps are computed from the old
-    // positions before any of the four granules moves, and the reduction runs in
-    // four independent lanes, so the block vectorises without reassociation.
-    while k + 4 <= end {
-        let xs = &x[k..k + 5];
-        let d = [xs[0] - xs[1], xs[1] - xs[2], xs[2] - xs[3], xs[3] - xs[4]];
-        let g = [
-            law.force(d[0]),
-            law.force(d[1]),
-            law.force(d[2]),
-            law.force(d[3]),
-        ];
-        let a = [g_prev - g[0], g[0] - g[1], g[1] - g[2], g[2] - g[3]];
-        let us = &u[k..k + 5];
-        let w = [
-            us[0] + hh * a[0],
-            us[1] + hh * a[1],
-            us[2] + hh * a[2],
-            us[3] + hh * a[3],
-        ];
+    // Main part in blocks of B: all B overlaps are computed from the old
+    // positions before any of the B granules moves, and the reduction runs in
+    // B independent lanes, so the block vectorises without reassociation.
+    while k + B <= end {
+        let xs: &[f64; B + 1] = x[k..k + B + 1].try_into().expect("block");
+        let us: &[f64; B + 1] = u[k..k + B + 1].try_into().expect("block");
+        let d: [f64; B] = std::array::from_fn(|j| xs[j] - xs[j + 1]);
+        let g = law.force_block(&d);
+        let a: [f64; B] = std::array::from_fn(|j| {
+            if j == 0 {
+                g_prev - g[0]
+            } else {
+                g[j - 1] - g[j]
+            }
+        });
+        let w: [f64; B] = std::array::from_fn(|j| us[j] + hh * a[j]);
         if EVENTS {
-            for j in 0..4 {
+            for j in 0..B {
                 let d_prev = d[j] - h * (us[j] - us[j + 1]);
                 if d_prev > 0.0 && d[j] <= 0.0 {
                     rec.openings.push(opening(
@@ -270,14 +396,15 @@ pub fn step<L: Law, const EVENTS: bool>(
                 rec.track(k + j, w[j], c, t_n);
             }
         }
-        for j in 0..4 {
+        let un: [f64; B] = std::array::from_fn(|j| q2 * w[j] + hh * a[j]);
+        for j in 0..B {
             acc[j] += w[j] * w[j];
-            let un = q2 * w[j] + hh * a[j];
-            u[k + j] = un;
-            x[k + j] += h * un;
         }
-        g_prev = g[3];
-        k += 4;
+        let xo: [f64; B] = std::array::from_fn(|j| xs[j] + h * un[j]);
+        u[k..k + B].copy_from_slice(&un);
+        x[k..k + B].copy_from_slice(&xo);
+        g_prev = g[B - 1];
+        k += B;
     }
     let mut tail = 0.0;
     while k <= end {
@@ -306,13 +433,17 @@ pub fn step<L: Law, const EVENTS: bool>(
         g_prev = g;
         k += 1;
     }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+    let mut s = 0.0;
+    for lane in acc {
+        s += lane;
+    }
+    s + tail
 }
 
 #[cold]
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
-fn opening(
+pub(super) fn opening(
     k: usize,
     d_prev: f64,
     d: f64,

@@ -7,6 +7,7 @@
 pub mod kernel;
 pub mod observe;
 pub mod reference;
+mod simd;
 pub mod spec;
 
 pub use kernel::{Minimum, Opening};
@@ -173,8 +174,10 @@ fn drive_inner<L: Law, const EVENTS: bool>(
     let _modes = FlushDenormals::new();
     let len = spec.granules();
     let c = Coeffs::new(spec.dt, spec.gamma);
-    let mut x = vec![0.0f64; len];
-    let mut u = vec![0.0f64; len];
+    // Cache-line aligned, so the vector kernel's blocks never straddle two lines.
+    let mut xb = kernel::AlignedBuf::zeros(len);
+    let mut ub = kernel::AlignedBuf::zeros(len);
+    let (x, u) = (xb.as_mut_slice(), ub.as_mut_slice());
     let struck = spec.struck - 1;
     // Virtual u_{-1/2} chosen so that synchronising at t = 0 gives v0: no contact
     // is compressed at t = 0, so a_0 = 0 and v_0 = q u_{-1/2}.
@@ -199,9 +202,7 @@ fn drive_inner<L: Law, const EVENTS: bool>(
     for &stop in &stops {
         while cur < stop {
             let t_n = cur as f64 * spec.dt;
-            let s = kernel::step::<L, EVENTS>(
-                law, &c, &mut x, &mut u, end, cur, t_n, spec.gamma, &mut rec,
-            );
+            let s = kernel::step::<L, EVENTS>(law, &c, x, u, end, cur, t_n, spec.gamma, &mut rec);
             if !s.is_finite() {
                 return Err(SimError::NonFinite {
                     step: cur + 1,

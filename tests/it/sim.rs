@@ -256,3 +256,57 @@ fn contact_openings_are_located_inside_the_step() {
     let first = tr.openings.iter().find(|o| o.granule == 1).unwrap();
     assert!(first.v < 0.0);
 }
+
+fn kernel_run<L: Law>(
+    law: L,
+    vector: bool,
+    steps: u64,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>, usize, usize) {
+    use granchain::sim::kernel::{self, Coeffs, Recorder};
+    let len = 203; // not a multiple of 8: the scalar tail is exercised too
+    let c = Coeffs::new(0.02, 0.03);
+    let mut x = vec![0.0; len];
+    let mut u = vec![0.0; len];
+    u[0] = 1.0 / c.q;
+    u[100] = 0.7 / c.q; // a second pulse, so contacts open inside blocks
+    let mut rec = Recorder::new(len);
+    let mut s = Vec::new();
+    for n in 0..steps {
+        let t = n as f64 * c.h;
+        s.push(if vector {
+            kernel::step::<L, true>(law, &c, &mut x, &mut u, len - 1, n, t, 0.03, &mut rec)
+        } else {
+            kernel::step_portable::<L, true>(law, &c, &mut x, &mut u, len - 1, n, t, 0.03, &mut rec)
+        });
+    }
+    let openings = rec
+        .openings
+        .iter()
+        .map(|o| o.t.to_bits() as usize ^ o.granule)
+        .fold(0, |a, b| a ^ b);
+    let minima = rec
+        .minima
+        .iter()
+        .map(|m| m.v.to_bits() as usize ^ m.granule)
+        .fold(0, |a, b| a ^ b);
+    assert!(!rec.openings.is_empty() && !rec.minima.is_empty());
+    (x, u, s, openings, minima)
+}
+
+#[test]
+fn vector_and_portable_kernels_agree_to_the_last_bit() {
+    // On a machine without AVX-512 both calls take the portable path and the
+    // test is trivially true; on this project's machines it compares the two.
+    assert_eq!(
+        kernel_run(HertzLinear, true, 3000),
+        kernel_run(HertzLinear, false, 3000)
+    );
+    assert_eq!(
+        kernel_run(HertzThreeHalves, true, 3000),
+        kernel_run(HertzThreeHalves, false, 3000)
+    );
+    assert_eq!(
+        kernel_run(Harmonic, true, 3000),
+        kernel_run(Harmonic, false, 3000)
+    );
+}
