@@ -5,3 +5,4 @@
 pub mod ejection;
 pub mod energy;
 pub mod fit;
+pub mod sphere;

@@ -5,7 +5,14 @@
 //! `pipeline` runs the simulations and writes the files.
 
 pub mod fig01_energy;
+pub mod fig05_vb_n;
+pub mod fig06_vb_gamma;
+pub mod fig07_energy;
+pub mod fig08_kmax;
+pub mod fig09_scaling;
+pub mod fig10_vb_t;
 pub mod runs;
+pub mod sph_common;
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -137,7 +144,15 @@ pub trait Stage: Sync {
 
 /// Every stage, in paper order.
 pub fn registry() -> Vec<&'static dyn Stage> {
-    vec![&fig01_energy::Fig01]
+    vec![
+        &fig01_energy::Fig01,
+        &fig05_vb_n::Fig05,
+        &fig06_vb_gamma::Fig06,
+        &fig07_energy::Fig07,
+        &fig08_kmax::Fig08,
+        &fig09_scaling::Fig09,
+        &fig10_vb_t::Fig10,
+    ]
 }
 
 /// The stages named in `only` (all when empty), in paper order.
