@@ -79,7 +79,7 @@ pub fn exp_fit(ejections: &[Ejection], t_lo: f64, t_hi: f64) -> Option<ExpFit> {
 /// from the first sample: trapezoid rule on the samples, the last partial
 /// interval cut by linear interpolation. `None` if not one period fits.
 pub fn period_mean(ts: &[f64], ys: &[f64], period: f64) -> Option<f64> {
-    if ts.len() < 2 || ts.len() != ys.len() || !(period > 0.0) {
+    if ts.len() < 2 || ts.len() != ys.len() || period.is_nan() || period <= 0.0 {
         return None;
     }
     let span = ts[ts.len() - 1] - ts[0];
@@ -147,9 +147,9 @@ pub fn wave_energies(s: &Snapshot, n: f64, half: usize) -> (f64, f64) {
 
 /// The largest overlap x_k - x_{k+1} over the snapshots, among contacts with
 /// k > `skip` (away from the struck end).
-pub fn max_overlap(snaps: &[Snapshot], skip: usize) -> Option<f64> {
+pub fn max_overlap<'a>(snaps: impl IntoIterator<Item = &'a Snapshot>, skip: usize) -> Option<f64> {
     snaps
-        .iter()
+        .into_iter()
         .flat_map(|s| (skip..s.x.len().saturating_sub(1)).map(move |i| s.x[i] - s.x[i + 1]))
         .fold(None, |m: Option<f64>, d| Some(m.map_or(d, |m| m.max(d))))
 }

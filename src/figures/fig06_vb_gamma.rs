@@ -158,10 +158,15 @@ impl Stage for Fig06 {
             if !bad.is_empty() {
                 unformed.push(format!("t = {t}"));
             }
+            let first_good = !good.is_empty()
+                && !panel
+                    .series
+                    .iter()
+                    .any(|s| s.style == Style::Points(Marker::Circle));
             push(
                 &mut panel,
                 Series::new(
-                    if i == 0 {
+                    if first_good {
                         "simulation (pulse formed)".to_string()
                     } else {
                         String::new()
@@ -200,6 +205,26 @@ impl Stage for Fig06 {
                 unformed.join(", ")
             ));
         }
+        // The paper: "as n increases the position of the minimum is shifted to
+        // larger gamma and the absolute value of the minimum decreases".
+        // |v_b(gamma*)| of eq:sphback at fixed t, on a grid of n.
+        let mut prev = f64::NAN;
+        let mut rising = Vec::new();
+        let mut nn = 2.05;
+        while nn <= 12.0 {
+            let c = theory::NesterenkoConstants::new(nn, sc::E0)?;
+            let gs_n = theory::gamma_of_strongest_backscatter(nn, 100.0)?;
+            let v = c.backscatter_velocity(100.0, gs_n)?.abs();
+            if v > prev {
+                rising.push(nn);
+            }
+            prev = v;
+            nn += 0.01;
+        }
+        let min_note = match (rising.first(), rising.last()) {
+            (Some(a), Some(b)) => format!("The paper says the |minimum| of v_b(gamma) decreases as n increases; on eq:sphback it increases with n for about {a:.2} < n < {b:.2} (grid 0.01, any fixed t) and decreases elsewhere in 2.05..12."),
+            _ => "On eq:sphback the |minimum| of v_b(gamma) decreases with n over 2.05..12, as the paper says.".into(),
+        };
         let meta = FigureMeta {
             id: "fig06".into(),
             title: "Backscattering velocity against gamma at fixed times, spheres".into(),
@@ -219,6 +244,7 @@ impl Stage for Fig06 {
                 format!("Simulated points (not in the paper): for each t, gamma = gamma* x {FACTORS:?} with gamma* = 9/(4t) the minimum of eq:vbhertz; each run lasts to max(1.5 t, t + 10); v_b is the ejection velocity of the granule ejected at t, interpolated in time between the two ejections around it."),
                 format!("Ejection reading: {}. The contact-opening reading is used for a run only where every contact the pulse passed opened exactly once.", sc::reading_short(if any_opening { Reading::ContactOpening } else { Reading::VelocityMinimum })),
                 format!("A point whose ejected granule is < {K_FORMED} (two pulse widths from the struck end) is drawn as a cross: there the solitary wave has not formed and the frictionless start-up transient dominates. Times with such points: {}.", if unformed.is_empty() { "none".to_string() } else { unformed.join(", ") }),
+                min_note,
                 if mode.quick { "Quick mode: the same points as the full mode (the runs are short), at the coarser time steps.".into() } else { "Full mode.".into() },
             ],
             wall_seconds: 0.0,

@@ -8,7 +8,7 @@
 //! gammas to the same gamma t = 20 (all end by t = 2000), at the coarser steps.
 //!
 //! Claims: `sph.energy_early`, `sph.energy_late`, `sph.t_abrupt_drop`,
-//! `sph.t_backscatter_exceeds_pulse`.
+//! `sph.t_backscatter_exceeds_pulse`, and (added) `sph.pulse_energy_late`.
 
 use super::sph_common::{self as sc, push};
 use super::{absent, judge, Criterion, FigureError, Mode, RunSet, Stage, StageOutput};
@@ -185,6 +185,50 @@ impl Stage for Fig07 {
                 "the paper gives '~16.2' without defining the split; 5 % allows for the choice of split")
         };
 
+        // Added: the pulse energy alone at gamma t = 10, and where the total
+        // energy leaves the exponential law (and in which direction).
+        let pulse_late = |t: &Trace| {
+            let tt = GAMMA_T_LATE / gc;
+            energy::at_time(&t.samples, tt, |s| s.pulse_energy)
+                .filter(|_| t.samples.last().is_some_and(|s| s.t >= tt))
+                .map_or(f64::NAN, |e| e * (r * gc * tt).exp() / e0)
+        };
+        let c_pulse_late = judge(
+            "sph.pulse_energy_late",
+            "fig07",
+            &format!("forward-pulse energy times e^{{10 gamma t/9}}/E0 at gamma t = 10, gamma = {gc}, n = 5/2, interpolated between energy samples; {DEF_SPLIT}"),
+            (pulse_late(&tc), pulse_late(&tc2)),
+            0.0,
+            (dt, dt2),
+            Criterion::Near { paper: 1.0, band: 0.1 },
+            "eq:timedep gives the pulse energy e^{-(10/9) gamma t}; 10 % as for sph.energy_late",
+        );
+        let departs = energy::compensated(&tc.samples, gc, r, e0)
+            .into_iter()
+            .find(|(_, c)| (c - 1.0).abs() > 0.1);
+        let at10 = |f: &dyn Fn(&Sample) -> f64| {
+            energy::at_time(&tc.samples, GAMMA_T_LATE / gc, f).unwrap_or(f64::NAN)
+        };
+        let why_total = format!(
+            "at gamma t = 10 the pulse energy is {:.3} of the law (sph.pulse_energy_late) but the backscattered energy, {:.2e}, no longer decays: it levels off (panel b). The chain's contact energy is then {:.2e} and its kinetic energy {:.2e}: the granules behind the pulse stay in contact (sph.contacts_opened), and compressed contacts with Hertz stiffness ~ d^(1/2) relax only slowly under friction",
+            pulse_late(&tc),
+            at10(&|s| s.back_energy),
+            at10(&|s| s.potential),
+            at10(&|s| s.kinetic)
+        );
+        let mut c_late = c_late;
+        if let Some(f) = c_late.finding.as_mut() {
+            f.push_str(&format!("; {why_total}"));
+        }
+        let mut c_drop = c_drop;
+        if let (Some(f), Some((td, cd))) = (c_drop.finding.as_mut(), departs) {
+            f.push_str(&format!(
+                "; the total energy leaves e^{{-(10/9) gamma t}} by 10 % at gamma t = {:.2}, {} the law: {why_total}",
+                td * gc,
+                if cd > 1.0 { "above (slower decay), not below" } else { "below" }
+            ));
+        }
+
         // Panel (b): the split at the claims' gamma against gamma t.
         let stride = (tc.samples.len() / 400).max(1);
         let pts = |f: &dyn Fn(&Sample) -> f64| -> Vec<(f64, f64)> {
@@ -226,7 +270,7 @@ impl Stage for Fig07 {
             format!("backscatter > pulse at gamma t = {b1:.2} (paper 16.2)"),
         ];
 
-        let claims = vec![c_early, c_late, c_drop, c_cross];
+        let claims = vec![c_early, c_late, c_pulse_late, c_drop, c_cross];
         let meta = FigureMeta {
             id: "fig07".into(),
             title: "Total energy decay, spheres (n = 5/2)".into(),

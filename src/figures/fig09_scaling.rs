@@ -65,8 +65,7 @@ fn wave_numbers(t: &Trace) -> (f64, f64, f64, f64) {
     let skip = w
         .first()
         .map_or(0, |s| sphere::crest_index(s).saturating_sub(2 * WAVE_HALF));
-    let owned: Vec<Snapshot> = w.iter().map(|s| (*s).clone()).collect();
-    let overlap = sphere::max_overlap(&owned, skip).unwrap_or(f64::NAN);
+    let overlap = sphere::max_overlap(w.iter().copied(), skip).unwrap_or(f64::NAN);
     let ts: Vec<f64> = w.iter().map(|s| s.t).collect();
     let (ks, us): (Vec<f64>, Vec<f64>) = w
         .iter()
@@ -132,7 +131,8 @@ impl Stage for Fig09 {
                 "alpha xi(k, t)",
                 "x_k' / (c(t) A(t))",
             )
-            .with_x_range(XI_RANGE.0, XI_RANGE.1);
+            .with_x_range(XI_RANGE.0, XI_RANGE.1)
+            .with_y_range(-0.15, 1.6);
             let mut res = [f64::NAN; 4];
             for (j, (d, t)) in [(dt, &tr), (dt2, &tr2)].into_iter().enumerate() {
                 let mut all = Vec::new();

@@ -7,7 +7,8 @@
 //! first velocity minimum after its velocity peak. Quick mode runs the same
 //! gammas to the same gamma t = 20 (all end by t = 2000).
 //!
-//! Claims: `sph.vb_decay_rate`, `sph.vb_prefactor_ratio`, `sph.contacts_opened`.
+//! Claims: `sph.vb_decay_rate`, `sph.vb_prefactor_ratio`, `sph.contacts_opened`,
+//! and (added) `sph.t_pulse_stops`.
 
 use super::sph_common::{self as sc, push};
 use super::{judge, Criterion, FigureError, Mode, RunSet, Stage, StageOutput};
@@ -192,7 +193,42 @@ impl Stage for Fig10 {
                 "every contact the pulse passed must open",
             )
         };
-        let c_open = census_claim(&census1, &census2);
+        let mut c_open = census_claim(&census1, &census2);
+        if let Some(f) = c_open.finding.as_mut() {
+            f.push_str(&format!(
+                "; only the first contacts open (start-up transient, as without friction); behind the formed pulse every granule does move backwards (v_b < 0, its first velocity minimum), but granule k+1, ejected later, recoils faster than granule k, slowed by friction since, so the backscattered granules stay pressed together: 'ejection' is a velocity reversal, not a separation. {} contacts reopen",
+                census1.reopened
+            ));
+        }
+        // Added: when the pulse stops passing granules (paper: about 16.2/gamma).
+        let last_ej = |t: &Trace| {
+            let (_, ej, _) = sc::ejections(t);
+            ej.iter().map(|e| e.t).fold(f64::NAN, f64::max) * gf
+        };
+        let (s1, s2) = (last_ej(&tf), last_ej(&tf2));
+        let end_gt = tf.spec.t_end * gf;
+        let def_stop = format!("gamma t of the last ejection (the pulse still passes granules until then), gamma = {gf}, n = 5/2, run to gamma t = {end_gt}; ejection reading: {}", reading_name(r1));
+        let c_stop = if s1 >= 0.95 * end_gt {
+            super::absent(
+                "sph.t_pulse_stops",
+                "fig10",
+                16.2,
+                &def_stop,
+                format!("the pulse still ejects granules at gamma t = {s1:.2} ({s2:.2} at dt2), within 5 % of the end of the run (gamma t = {end_gt}): it has not stopped by then, where the paper has it stop at about 16.2/gamma"),
+                (dt, dt2),
+            )
+        } else {
+            judge(
+                "sph.t_pulse_stops",
+                "fig10",
+                &def_stop,
+                (s1, s2),
+                0.0,
+                (dt, dt2),
+                Criterion::Near { paper: 16.2, band: 0.05 * 16.2 },
+                "the paper gives '~16.2' without a definition; 5 % allows for the choice of definition",
+            )
+        };
         panel.notes = vec![
             format!("ejection reading: {}", sc::reading_short(r1)),
             format!(
@@ -205,7 +241,7 @@ impl Stage for Fig10 {
                 ratio(f1)
             ),
         ];
-        let claims = vec![c_rate, c_pref, c_open];
+        let claims = vec![c_rate, c_pref, c_open, c_stop];
         let meta = FigureMeta {
             id: "fig10".into(),
             title: "Backscattering velocity at ejection against time, spheres".into(),

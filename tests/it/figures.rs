@@ -103,6 +103,12 @@ macro_rules! stage_tests {
 
 stage_tests! {
     fig01_end_to_end => "fig01",
+    fig05_end_to_end => "fig05",
+    fig06_end_to_end => "fig06",
+    fig07_end_to_end => "fig07",
+    fig08_end_to_end => "fig08",
+    fig09_end_to_end => "fig09",
+    fig10_end_to_end => "fig10",
 }
 
 #[test]

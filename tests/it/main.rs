@@ -6,4 +6,5 @@ mod figures;
 mod plot;
 mod report;
 mod sim;
+mod spheres;
 mod theory;
