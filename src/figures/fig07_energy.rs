@@ -220,6 +220,10 @@ impl Stage for Fig07 {
         if let Some(f) = c_late.finding.as_mut() {
             f.push_str(&format!("; {why_total}"));
         }
+        let mut c_cross = c_cross;
+        if let Some(f) = c_cross.finding.as_mut() {
+            f.push_str(&format!("; the pulse energy itself follows the law (sph.pulse_energy_late): the crossing comes early because {why_total}"));
+        }
         let mut c_drop = c_drop;
         if let (Some(f), Some((td, cd))) = (c_drop.finding.as_mut(), departs) {
             f.push_str(&format!(

@@ -181,6 +181,10 @@ impl Stage for Fig08 {
             },
             "the paper prints c0 = 0.836 to three digits: half a unit of the last digit",
         );
+        let mut c_speed = c_speed;
+        if let Some(f) = c_speed.finding.as_mut() {
+            f.push_str("; it agrees with Hinch & Saint-Jean's numerical 0.84 (sph.pulse_speed_hsj): the continuum theory's c0 is about 0.5 % slow for the discrete chain");
+        }
         let c_speed_hsj = judge(
             "sph.pulse_speed_hsj",
             "fig08",

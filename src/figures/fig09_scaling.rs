@@ -248,9 +248,21 @@ impl Stage for Fig09 {
             Criterion::Near { paper: 2.5, band: 0.5 },
             "the paper says 'the first two or three granules': 2 or 3 reproduce",
         );
-        panels[0].notes.push(format!(
-            "wave: K/U = {ku1:.3}, max overlap {o1:.3}, energy {f1:.4}"
-        ));
+        let recoil = t0.snapshots.last().map_or(f64::NAN, |s| {
+            s.v.iter()
+                .filter(|v| **v < 0.0)
+                .map(|v| 0.5 * v * v)
+                .sum::<f64>()
+                / t0.spec.initial_energy()
+        });
+        let mut c_frac = c_frac;
+        if let Some(f) = c_frac.finding.as_mut() {
+            f.push_str(&format!("; granules moving backwards carry {:.4} of E0 at t = {end} (granule 1 alone: v = {:.4}): the start-up recoil takes the rest", recoil, t0.snapshots.last().map_or(f64::NAN, |s| s.v[0])));
+        }
+        let mut c_overlap = c_overlap;
+        if let Some(f) = c_overlap.finding.as_mut() {
+            f.push_str("; the discrete wave is narrower in overlap than the continuum profile and faster (sph.pulse_speed, close to Hinch & Saint-Jean): A0 and c0 of eq:numbers are continuum values, not the chain's");
+        }
         let claims = vec![c_overlap, c_frac, c_ku, c_back];
         let meta = FigureMeta {
             id: "fig09".into(),
