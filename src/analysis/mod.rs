@@ -6,3 +6,4 @@ pub mod ejection;
 pub mod energy;
 pub mod fit;
 pub mod profile;
+pub mod sphere;

@@ -8,7 +8,14 @@ pub mod fig01_energy;
 pub mod fig02_scaling;
 pub mod fig03_corrected;
 pub mod fig04_backscatter;
+pub mod fig05_vb_n;
+pub mod fig06_vb_gamma;
+pub mod fig07_energy;
+pub mod fig08_kmax;
+pub mod fig09_scaling;
+pub mod fig10_vb_t;
 pub mod runs;
+pub mod sph_common;
 pub mod theory_stage;
 
 use std::collections::HashMap;
@@ -147,6 +154,12 @@ pub fn registry() -> Vec<&'static dyn Stage> {
         &fig02_scaling::Fig02,
         &fig03_corrected::Fig03,
         &fig04_backscatter::Fig04,
+        &fig05_vb_n::Fig05,
+        &fig06_vb_gamma::Fig06,
+        &fig07_energy::Fig07,
+        &fig08_kmax::Fig08,
+        &fig09_scaling::Fig09,
+        &fig10_vb_t::Fig10,
         &theory_stage::TheoryStage,
     ]
 }

@@ -106,6 +106,12 @@ stage_tests! {
     fig02_end_to_end => "fig02",
     fig03_end_to_end => "fig03",
     fig04_end_to_end => "fig04",
+    fig05_end_to_end => "fig05",
+    fig06_end_to_end => "fig06",
+    fig07_end_to_end => "fig07",
+    fig08_end_to_end => "fig08",
+    fig09_end_to_end => "fig09",
+    fig10_end_to_end => "fig10",
     theory_end_to_end => "theory",
 }
 

@@ -9,4 +9,5 @@ mod plot;
 mod report;
 mod robust;
 mod sim;
+mod spheres;
 mod theory;
