@@ -81,7 +81,9 @@ pub fn drifts(ledger: &Ledger, expected: &ExpectedLedger) -> Vec<String> {
         };
         match (c.value, e.value) {
             (Some(v), Some(x)) => {
-                if !((v - x).abs() <= e.tolerance) {
+                // A NaN is never within tolerance.
+                let within = (v - x).abs() <= e.tolerance;
+                if !within {
                     out.push(format!(
                         "{id}: value {v} drifted from expected {x} by {:.3e}, more than the tolerance {:.3e}",
                         (v - x).abs(),

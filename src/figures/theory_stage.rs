@@ -39,8 +39,11 @@ fn harmonic(dt: f64, mode: Mode) -> RunSpec {
     s
 }
 
+/// Points (t, value) of a time series.
+type Points = Vec<(f64, f64)>;
+
 /// (t, max_k x_k) from the snapshots and (t, pulse energy) from the samples.
-fn amplitude_and_energy(tr: &Trace) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+fn amplitude_and_energy(tr: &Trace) -> (Points, Points) {
     let amp = tr
         .snapshots
         .iter()

@@ -207,7 +207,7 @@ fn drive_inner<L: Law, const EVENTS: bool>(
                 return Err(SimError::NonFinite {
                     step: cur + 1,
                     t: (cur + 1) as f64 * spec.dt,
-                    granule: first_non_finite(&x, &u) + 1,
+                    granule: first_non_finite(x, u) + 1,
                 });
             }
             dissipated_steps += full_step_loss * s;
@@ -225,7 +225,7 @@ fn drive_inner<L: Law, const EVENTS: bool>(
             }
         }
         // Synchronise: v_n = q (u_{n-1/2} + h/2 a_n).
-        kernel::accelerations(law, &x, end, &mut a_buf);
+        kernel::accelerations(law, x, end, &mut a_buf);
         let mut s_n = 0.0;
         for k in 0..=end {
             let w = u[k] + c.half_h * a_buf[k];
@@ -244,12 +244,12 @@ fn drive_inner<L: Law, const EVENTS: bool>(
         let view = View {
             step: cur,
             t: cur as f64 * spec.dt,
-            x: &x,
+            x,
             v: &v_sync,
             end,
             contact_energy: &contact,
             dissipated,
-            is_sample: cur % stride == 0 || cur == total,
+            is_sample: cur.is_multiple_of(stride) || cur == total,
         };
         for o in observers.iter_mut() {
             o.observe(&view);

@@ -4,6 +4,7 @@
 
 mod cli;
 mod figures;
+mod gate;
 mod harmonic;
 mod plot;
 mod report;
