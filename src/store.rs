@@ -335,7 +335,17 @@ fn now_utc() -> String {
 /// Where this invocation's outputs come from.
 pub fn provenance(command: &str, quick: bool) -> Provenance {
     let commit = git(&["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into());
-    let dirty = git(&["status", "--porcelain", "--untracked-files=no"])
+    // Generated outputs (data/, figures/, report/) do not make the code dirty.
+    let dirty = git(&[
+        "status",
+        "--porcelain",
+        "--untracked-files=no",
+        "--",
+        ".",
+        ":!data",
+        ":!figures",
+        ":!report",
+    ])
         .map(|s| !s.is_empty())
         .unwrap_or(false);
     Provenance {
