@@ -346,8 +346,8 @@ pub fn provenance(command: &str, quick: bool) -> Provenance {
         ":!figures",
         ":!report",
     ])
-        .map(|s| !s.is_empty())
-        .unwrap_or(false);
+    .map(|s| !s.is_empty())
+    .unwrap_or(false);
     Provenance {
         tool: "granchain".into(),
         version: env!("CARGO_PKG_VERSION").into(),

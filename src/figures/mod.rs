@@ -314,6 +314,7 @@ pub fn chain_run(n: f64, gamma: f64, dt: f64, t_end: f64, snapshots: &[f64]) -> 
     let steps_per_sample = ((t_end / 4000.0) / dt).round().max(1.0);
     s.sample_interval = steps_per_sample * dt;
     s.record_events = true;
+    s.record_minima = true;
     s.snapshot_times = snapshots.iter().copied().filter(|&t| t <= t_end).collect();
     s
 }

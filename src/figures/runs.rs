@@ -49,8 +49,14 @@ pub fn cylinder_snapshots(mode: Mode) -> &'static [f64] {
 }
 
 /// The cylinder (n = 2) run at friction `gamma` and time step `dt`.
+///
+/// The cylinder stages use the contact-opening reading of ejection (every
+/// contact behind the n = 2 pulse opens; fig04 counts them), so these runs do
+/// not track velocity minima, which would cost a third more on the longest runs.
 pub fn cylinder(gamma: f64, dt: f64, mode: Mode) -> RunSpec {
-    chain_run(2.0, gamma, dt, t_end(gamma, mode), cylinder_snapshots(mode))
+    let mut s = chain_run(2.0, gamma, dt, t_end(gamma, mode), cylinder_snapshots(mode));
+    s.record_minima = false;
+    s
 }
 
 /// Both time steps of the cylinder run at `gamma`.

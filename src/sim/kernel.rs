@@ -223,11 +223,16 @@ pub struct Recorder {
     pub(super) seek_peak: Vec<u8>,
     /// ... or falling towards the first minimum after it. Neither: done.
     pub(super) seek_min: Vec<u8>,
+    /// Whether minima are tracked at all.
+    pub(super) minima_on: bool,
 }
 
 impl Recorder {
-    pub fn new(len: usize) -> Self {
+    /// A recorder for a chain of `len` granules; `minima` turns on the
+    /// velocity-minimum tracking.
+    pub fn new(len: usize, minima: bool) -> Self {
         Recorder {
+            minima_on: minima,
             openings: Vec::new(),
             minima: Vec::new(),
             prev: vec![0.0; len],
@@ -244,6 +249,9 @@ impl Recorder {
 
     #[inline(always)]
     fn track(&mut self, k: usize, w: f64, c: &Coeffs, t_n: f64) {
+        if !self.minima_on {
+            return;
+        }
         let (p1, p2) = (self.prev[k], self.prev2[k]);
         let (b, bit) = (k >> 3, 1u8 << (k & 7));
         if self.seek_peak[b] & bit != 0 {

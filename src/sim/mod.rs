@@ -190,7 +190,7 @@ fn drive_inner<L: Law, const EVENTS: bool>(
     let mut dissipated_steps = 0.0f64;
     let mut s0 = None;
     let mut rec = if EVENTS {
-        Recorder::new(len)
+        Recorder::new(len, spec.record_minima)
     } else {
         Recorder::default()
     };

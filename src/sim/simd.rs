@@ -75,10 +75,10 @@ pub(super) unsafe fn step_avx512<L: Law, const EVENTS: bool>(
     // Each block's positions are loaded once: x_{k+1..k+8} is this block's
     // x_{k..k+7} shifted by one lane with the next block's first lane, which
     // avoids a second, cache-line-splitting load.
-    let mut x0 = if k + B <= end {
-        _mm512_loadu_pd(xp)
+    let (mut x0, mut u0) = if k + B <= end {
+        (_mm512_loadu_pd(xp), _mm512_loadu_pd(up))
     } else {
-        _mm512_setzero_pd()
+        (_mm512_setzero_pd(), _mm512_setzero_pd())
     };
     while k + B <= end {
         let rest = len - (k + B);
@@ -87,6 +87,12 @@ pub(super) unsafe fn step_avx512<L: Law, const EVENTS: bool>(
         } else {
             // Only the lanes inside the chain are read (rest >= 1 since k + B <= end < len).
             _mm512_maskz_loadu_pd(((1u32 << rest) - 1) as __mmask8, xp.add(k + B))
+        };
+        // The velocities likewise (still the old ones: only k..k+7 are stored).
+        let u_next = if rest >= B {
+            _mm512_loadu_pd(up.add(k + B))
+        } else {
+            _mm512_maskz_loadu_pd(((1u32 << rest) - 1) as __mmask8, up.add(k + B))
         };
         let x1 = _mm512_castsi512_pd(_mm512_alignr_epi64::<1>(
             _mm512_castpd_si512(x_next),
@@ -102,10 +108,12 @@ pub(super) unsafe fn step_avx512<L: Law, const EVENTS: bool>(
         ));
         let a = _mm512_sub_pd(gp, g);
         let ha = _mm512_mul_pd(vhh, a);
-        let u0 = _mm512_loadu_pd(up.add(k));
         let w = _mm512_add_pd(u0, ha);
         if EVENTS {
-            let u1 = _mm512_loadu_pd(up.add(k + 1));
+            let u1 = _mm512_castsi512_pd(_mm512_alignr_epi64::<1>(
+                _mm512_castpd_si512(u_next),
+                _mm512_castpd_si512(u0),
+            ));
             let d_prev = _mm512_sub_pd(d, _mm512_mul_pd(vh, _mm512_sub_pd(u0, u1)));
             let opened = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d_prev, _mm512_setzero_pd())
                 & _mm512_cmp_pd_mask::<_CMP_LE_OQ>(d, _mm512_setzero_pd());
@@ -127,28 +135,32 @@ pub(super) unsafe fn step_avx512<L: Law, const EVENTS: bool>(
                     }
                 }
             }
-            let pp = rec.prev.as_mut_ptr();
-            let pp2 = rec.prev2.as_mut_ptr();
-            let p1 = _mm512_loadu_pd(pp.add(k));
-            let p2 = _mm512_loadu_pd(pp2.add(k));
-            let dec = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(w, p1);
-            let inc = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(w, p1);
             let b = k >> 3;
             let (sp, sm) = (rec.seek_peak[b], rec.seek_min[b]);
-            let to_min = sp & dec;
-            let done = sm & inc;
-            rec.seek_peak[b] = sp & !to_min;
-            rec.seek_min[b] = (sm | to_min) & !done;
-            if done != 0 {
-                let (l1, l2, wl) = (lanes(p1), lanes(p2), lanes(w));
-                for j in 0..B {
-                    if done & (1 << j) != 0 {
-                        rec.minima.push(vertex(k + j, l2[j], l1[j], wl[j], c, t_n));
+            // Blocks whose granules all found their minimum need no tracking
+            // (most of the wake behind the pulse).
+            if rec.minima_on && sp | sm != 0 {
+                let pp = rec.prev.as_mut_ptr();
+                let pp2 = rec.prev2.as_mut_ptr();
+                let p1 = _mm512_loadu_pd(pp.add(k));
+                let p2 = _mm512_loadu_pd(pp2.add(k));
+                let dec = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(w, p1);
+                let inc = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(w, p1);
+                let to_min = sp & dec;
+                let done = sm & inc;
+                rec.seek_peak[b] = sp & !to_min;
+                rec.seek_min[b] = (sm | to_min) & !done;
+                if done != 0 {
+                    let (l1, l2, wl) = (lanes(p1), lanes(p2), lanes(w));
+                    for j in 0..B {
+                        if done & (1 << j) != 0 {
+                            rec.minima.push(vertex(k + j, l2[j], l1[j], wl[j], c, t_n));
+                        }
                     }
                 }
+                _mm512_storeu_pd(pp2.add(k), p1);
+                _mm512_storeu_pd(pp.add(k), w);
             }
-            _mm512_storeu_pd(pp2.add(k), p1);
-            _mm512_storeu_pd(pp.add(k), w);
         }
         acc = _mm512_add_pd(acc, _mm512_mul_pd(w, w));
         let un = _mm512_add_pd(_mm512_mul_pd(vq2, w), ha);
@@ -156,6 +168,7 @@ pub(super) unsafe fn step_avx512<L: Law, const EVENTS: bool>(
         _mm512_storeu_pd(xp.add(k), _mm512_add_pd(x0, _mm512_mul_pd(vh, un)));
         g_prev = g;
         x0 = x_next;
+        u0 = u_next;
         k += B;
     }
     // The remaining granules one by one, exactly as the portable kernel does.

@@ -53,6 +53,11 @@ pub struct RunSpec {
     /// Record contact-opening events (needed for ejection velocities).
     #[serde(default)]
     pub record_events: bool,
+    /// With `record_events`, also track each granule's first velocity minimum
+    /// after its peak (the second reading of "moment of ejection"); it costs
+    /// about a third more per step.
+    #[serde(default)]
+    pub record_minima: bool,
 }
 
 fn default_dt() -> f64 {
@@ -106,6 +111,7 @@ impl RunSpec {
             sample_interval: default_sample_interval(),
             snapshot_times: Vec::new(),
             record_events: false,
+            record_minima: false,
         }
     }
 

@@ -269,7 +269,7 @@ fn kernel_run<L: Law>(
     let mut u = vec![0.0; len];
     u[0] = 1.0 / c.q;
     u[100] = 0.7 / c.q; // a second pulse, so contacts open inside blocks
-    let mut rec = Recorder::new(len);
+    let mut rec = Recorder::new(len, true);
     let mut s = Vec::new();
     for n in 0..steps {
         let t = n as f64 * c.h;
