@@ -305,6 +305,46 @@ pub(crate) fn build_profiles(
             value_dt2: Some(s2),
             definition: "least-squares shift (see cyl.collapse_shift)".into(),
         });
+        // The normalisation itself: peak height and half-maximum width of the
+        // scaled profile against the theory's, which has no free parameter.
+        let norm = |dt: f64| -> Result<(f64, f64), FigureError> {
+            let tr = set.get(id, &runs::cylinder(0.0, dt, mode))?;
+            let snap = tr.snapshots.last().ok_or_else(|| FigureError::Analysis {
+                stage: id.into(),
+                message: "no snapshot".into(),
+            })?;
+            let pts = profile::scaled(snap, PAPER_SHIFT, scale(snap.t, 0.0, false)?);
+            let ys: Vec<f64> = pts.iter().map(|p| p.1).collect();
+            let kmax = ys
+                .iter()
+                .enumerate()
+                .fold(0, |b, (i, &y)| if y > ys[b] { i } else { b });
+            let w_sim =
+                crate::sim::observe::half_max_width(&ys, kmax, ys.len() - 1) / snap.t.cbrt();
+            let grid: Vec<f64> = (0..=6000)
+                .map(|i| th(-6.0 + 10.0 * i as f64 / 6000.0))
+                .collect();
+            let gmax = grid
+                .iter()
+                .enumerate()
+                .fold(0, |b, (i, &y)| if y > grid[b] { i } else { b });
+            let w_th =
+                crate::sim::observe::half_max_width(&grid, gmax, grid.len() - 1) * 10.0 / 6000.0;
+            Ok((ys[kmax] / grid[gmax], w_sim / w_th))
+        };
+        let ((a1, w1), (a2, w2)) = (norm(dt)?, norm(dt2)?);
+        residuals.push(Residual {
+            name: "peak height / theory peak, last snapshot, gamma = 0".into(),
+            value: a1,
+            value_dt2: Some(a2),
+            definition: "largest x_k' t^(1/6) over the largest N Ai^2(2^(1/3) xi), N = 2.431: tests the amplitude normalisation b = t^(1/6) with E_p = 0.947 E".into(),
+        });
+        residuals.push(Residual {
+            name: "half-maximum width / theory width, last snapshot, gamma = 0".into(),
+            value: w1,
+            value_dt2: Some(w2),
+            definition: "full width at half maximum of the scaled profile (granules / t^(1/3)) over that of N Ai^2(2^(1/3) xi): tests lambda = t^(1/3) with no extra constant".into(),
+        });
     } else {
         // Does the amplitude correction improve the collapse? Ratio of the
         // corrected to the uncorrected residual in the strongest-friction panel.
