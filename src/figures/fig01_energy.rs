@@ -201,7 +201,7 @@ impl Stage for Fig01 {
             })?;
             Ok(e * (gl * t).exp() / e0)
         };
-        let c_late = judge(
+        let mut c_late = judge(
             "cyl.energy_late",
             "fig01",
             "E(t) e^{gamma t}/E0 at gamma t = 10, gamma = 0.01, n = 2, interpolated between energy samples",
@@ -211,6 +211,25 @@ impl Stage for Fig01 {
             Criterion::Near { paper: 1.0, band: 0.1 },
             "the paper says the decay is exponential 'up to about 10/gamma', read off a log-scale plot: 10 %",
         );
+        // Where the surplus energy sits, measured on the same run.
+        let gl = gamma_late(mode);
+        let trl = get(gl, dt)?;
+        let tl = GAMMA_T_LATE / gl;
+        let at = |f: fn(&crate::sim::Sample) -> f64| {
+            energy::at_time(&trl.samples, tl, f).unwrap_or(f64::NAN)
+        };
+        let (e_tot, e_pot, e_pulse) = (
+            at(|s| s.energy),
+            at(|s| s.potential),
+            at(|s| s.pulse_energy),
+        );
+        if let Some(f) = c_late.finding.as_mut() {
+            f.push_str(&format!(
+                "; at gamma t = 10 the pulse holds only {:.0} % of E(t), and {:.0} % of E(t) is contact energy. The snapshots show the chain behind the pulse compressed and nearly at rest; our reading (not a measurement) is that such long compressed stretches relax slowly under friction (a mode of wavelength l has omega ~ 2 pi/l < gamma/2 and is overdamped), so E(t) falls more slowly than e^(-gamma t) once the pulse energy drops below theirs",
+                100.0 * e_pulse / e_tot,
+                100.0 * e_pot / e_tot
+            ));
+        }
 
         // Collapse times on the pulse/backscatter split.
         let gd = gamma_drop(mode);
