@@ -225,7 +225,7 @@ impl Stage for Fig01 {
         );
         if let Some(f) = c_late.finding.as_mut() {
             f.push_str(&format!(
-                "; at gamma t = 10 the pulse holds only {:.0} % of E(t), and {:.0} % of E(t) is contact energy. The snapshots show the chain behind the pulse compressed and nearly at rest; our reading (not a measurement) is that such long compressed stretches relax slowly under friction (a mode of wavelength l has omega ~ 2 pi/l < gamma/2 and is overdamped), so E(t) falls more slowly than e^(-gamma t) once the pulse energy drops below theirs",
+                "; at gamma t = 10 the pulse holds only {:.0} % of E(t), and {:.0} % of E(t) is contact energy. Our reading (seen in a one-off snapshot of this run at t = 1500, not measured by this stage): the chain behind the pulse stays compressed and nearly at rest, and such long compressed stretches relax slowly under friction (a mode of wavelength l has omega ~ 2 pi/l < gamma/2 and is overdamped), so E(t) falls more slowly than e^(-gamma t) once the pulse energy drops below theirs",
                 100.0 * e_pulse / e_tot,
                 100.0 * e_pot / e_tot
             ));
