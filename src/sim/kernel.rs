@@ -243,11 +243,6 @@ impl Recorder {
     }
 
     #[inline(always)]
-    pub(super) fn track_pub(&mut self, k: usize, w: f64, c: &Coeffs, t_n: f64) {
-        self.track(k, w, c, t_n)
-    }
-
-    #[inline(always)]
     fn track(&mut self, k: usize, w: f64, c: &Coeffs, t_n: f64) {
         if !self.minima_on {
             return;
@@ -414,33 +409,7 @@ fn step_body<L: Law, const EVENTS: bool>(
         g_prev = g[B - 1];
         k += B;
     }
-    let mut tail = 0.0;
-    while k <= end {
-        let g = if k + 1 < len {
-            law.force(x[k] - x[k + 1])
-        } else {
-            0.0
-        };
-        let a = g_prev - g;
-        let w = u[k] + hh * a;
-        if EVENTS && k + 1 < len {
-            let d = x[k] - x[k + 1];
-            let d_prev = d - h * (u[k] - u[k + 1]);
-            if d_prev > 0.0 && d <= 0.0 {
-                rec.openings
-                    .push(opening(k, d_prev, d, w, a, c, step_index, t_n, gamma));
-            }
-        }
-        if EVENTS {
-            rec.track(k, w, c, t_n);
-        }
-        tail += w * w;
-        let un = q2 * w + hh * a;
-        u[k] = un;
-        x[k] += h * un;
-        g_prev = g;
-        k += 1;
-    }
+    let tail = scalar_tail::<L, EVENTS>(law, c, x, u, k, end, g_prev, step_index, t_n, gamma, rec);
     let mut s = 0.0;
     for lane in acc {
         s += lane;
@@ -473,6 +442,57 @@ pub(super) fn opening(
         t: t_n - (1.0 - theta) * c.h,
         v,
     }
+}
+
+/// Granules `k..=end` one by one (the part of the window after the last full
+/// block), with `g_prev` the force of the contact just before `k`. Shared by
+/// the portable and the vector kernel, so both end a step identically.
+/// Returns their `sum w^2`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(super) fn scalar_tail<L: Law, const EVENTS: bool>(
+    law: L,
+    c: &Coeffs,
+    x: &mut [f64],
+    u: &mut [f64],
+    mut k: usize,
+    end: usize,
+    mut g_prev: f64,
+    step_index: u64,
+    t_n: f64,
+    gamma: f64,
+    rec: &mut Recorder,
+) -> f64 {
+    let len = x.len();
+    let (h, hh, q2) = (c.h, c.half_h, c.q2);
+    let mut tail = 0.0;
+    while k <= end {
+        let g = if k + 1 < len {
+            law.force(x[k] - x[k + 1])
+        } else {
+            0.0
+        };
+        let a = g_prev - g;
+        let w = u[k] + hh * a;
+        if EVENTS && k + 1 < len {
+            let d = x[k] - x[k + 1];
+            let d_prev = d - h * (u[k] - u[k + 1]);
+            if d_prev > 0.0 && d <= 0.0 {
+                rec.openings
+                    .push(opening(k, d_prev, d, w, a, c, step_index, t_n, gamma));
+            }
+        }
+        if EVENTS {
+            rec.track(k, w, c, t_n);
+        }
+        tail += w * w;
+        let un = q2 * w + hh * a;
+        u[k] = un;
+        x[k] += h * un;
+        g_prev = g;
+        k += 1;
+    }
+    tail
 }
 
 /// Accelerations `a_k` from the positions of granules `0..=end` (0-based), for

@@ -10,7 +10,7 @@
 
 use std::arch::x86_64::*;
 
-use super::kernel::{opening, vertex, Coeffs, Law, LawKind, Recorder};
+use super::kernel::{opening, scalar_tail, vertex, Coeffs, Law, LawKind, Recorder};
 
 const B: usize = 8;
 
@@ -172,34 +172,8 @@ pub(super) unsafe fn step_avx512<L: Law, const EVENTS: bool>(
         k += B;
     }
     // The remaining granules one by one, exactly as the portable kernel does.
-    let mut g_last = lanes(g_prev)[B - 1];
-    let mut tail = 0.0;
-    while k <= end {
-        let g = if k + 1 < len {
-            law.force(x[k] - x[k + 1])
-        } else {
-            0.0
-        };
-        let a = g_last - g;
-        let w = u[k] + hh * a;
-        if EVENTS && k + 1 < len {
-            let d = x[k] - x[k + 1];
-            let d_prev = d - h * (u[k] - u[k + 1]);
-            if d_prev > 0.0 && d <= 0.0 {
-                rec.openings
-                    .push(opening(k, d_prev, d, w, a, c, step_index, t_n, gamma));
-            }
-        }
-        if EVENTS {
-            rec.track_pub(k, w, c, t_n);
-        }
-        tail += w * w;
-        let un = q2 * w + hh * a;
-        u[k] = un;
-        x[k] += h * un;
-        g_last = g;
-        k += 1;
-    }
+    let g_last = lanes(g_prev)[B - 1];
+    let tail = scalar_tail::<L, EVENTS>(law, c, x, u, k, end, g_last, step_index, t_n, gamma, rec);
     let mut s = 0.0;
     for lane in lanes(acc) {
         s += lane;
