@@ -259,32 +259,45 @@ fn fmt(v: Option<f64>) -> String {
 }
 
 fn claims(out: &Path) -> Result<()> {
+    use std::io::Write;
     let path = out.join("data/claims.json");
     let ledger: Ledger =
         store::read_json(&path).with_context(|| "run `granchain figures` first".to_string())?;
-    println!(
-        "{:<38} {:>10} {:>10} {:>10}  {:<12} figure",
-        "id", "paper", "value", "tolerance", "verdict"
-    );
-    for c in &ledger.claims {
-        let verdict = match c.verdict {
-            Verdict::Reproduces => "reproduces",
-            Verdict::Differs => "differs",
-            Verdict::NotTested => "not-tested",
-        };
-        println!(
-            "{:<38} {:>10} {:>10} {:>10}  {:<12} {}",
-            c.id,
-            fmt(c.paper),
-            fmt(c.value),
-            c.tolerance
+    let mut w = std::io::stdout().lock();
+    let mut print = || -> std::io::Result<()> {
+        writeln!(
+            w,
+            "{:<38} {:>10} {:>10} {:>10}  {:<12} figure",
+            "id", "paper", "value", "tolerance", "verdict"
+        )?;
+        for c in &ledger.claims {
+            let verdict = match c.verdict {
+                Verdict::Reproduces => "reproduces",
+                Verdict::Differs => "differs",
+                Verdict::NotTested => "not-tested",
+            };
+            let tol = c
+                .tolerance
                 .map(|x| format!("{x:.2e}"))
-                .unwrap_or_else(|| "-".into()),
-            verdict,
-            c.figure
-        );
+                .unwrap_or_else(|| "-".into());
+            writeln!(
+                w,
+                "{:<38} {:>10} {:>10} {:>10}  {:<12} {}",
+                c.id,
+                fmt(c.paper),
+                fmt(c.value),
+                tol,
+                verdict,
+                c.figure
+            )?;
+        }
+        Ok(())
+    };
+    match print() {
+        // A closed pipe (`granchain claims | head`) is not an error.
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => r.context("cannot print the ledger"),
     }
-    Ok(())
 }
 
 fn check(out: &Path, expected: &Path, update: bool, why: Option<String>) -> Result<()> {

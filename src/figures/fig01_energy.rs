@@ -331,7 +331,39 @@ impl Stage for Fig01 {
             ..Panel::default()
         };
 
-        let claims = vec![c_early, c_late, c_drop, c_cross];
+        // Added: the pulse energy alone at gamma t = 10 (the paper's theory is
+        // about the pulse), and where the total energy leaves e^{-gamma t}.
+        let pulse_late = |dt: f64| -> Result<f64, FigureError> {
+            let tr = get(gl, dt)?;
+            Ok(
+                energy::at_time(&tr.samples, tl, |s| s.pulse_energy).unwrap_or(f64::NAN)
+                    * (gl * tl).exp()
+                    / e0,
+            )
+        };
+        let c_pulse_late = judge(
+            "cyl.pulse_energy_late",
+            "fig01",
+            &format!("forward-pulse energy times e^(gamma t)/E0 at gamma t = 10, gamma = {gl}, n = 2, interpolated between energy samples; {DEF_SPLIT}"),
+            (pulse_late(dt)?, pulse_late(dt2)?),
+            0.0,
+            (dt, dt2),
+            Criterion::Near { paper: 1.0, band: 0.1 },
+            "eq:energy gives the pulse energy E0 e^(-gamma t) (E_p = 0.947 E0 asymptotically, so about 0.95); 10 % as for cyl.energy_late",
+        );
+        let mut c_drop = c_drop;
+        let trd = get(gd, dt)?;
+        let departs = energy::compensated(&trd.samples, gd, 1.0, e0)
+            .into_iter()
+            .find(|(_, c)| (c - 1.0).abs() > 0.1);
+        if let (Some(f), Some((td, cd))) = (c_drop.finding.as_mut(), departs) {
+            f.push_str(&format!(
+                "; the total energy leaves e^(-gamma t) by 10 % at gamma t = {:.2}, {} the law (see cyl.energy_late for where that energy sits)",
+                td * gd,
+                if cd > 1.0 { "above it (slower decay), not below" } else { "below" }
+            ));
+        }
+        let claims = vec![c_early, c_late, c_pulse_late, c_drop, c_cross];
         let meta = FigureMeta {
             id: "fig01".into(),
             title: "Total energy decay, cylinders (n = 2)".into(),
