@@ -310,3 +310,88 @@ fn vector_and_portable_kernels_agree_to_the_last_bit() {
         kernel_run(Harmonic, false, 3000)
     );
 }
+
+/// Right-hand side of eq:motion_rescaled for an independent integrator.
+fn rhs(n: f64, gamma: f64, x: &[f64], v: &[f64], dx: &mut [f64], dv: &mut [f64]) {
+    let l = x.len();
+    for k in 0..l {
+        dx[k] = v[k];
+        dv[k] = -gamma * v[k];
+    }
+    for k in 0..l - 1 {
+        let d = x[k] - x[k + 1];
+        if d > 0.0 {
+            let f = d.powf(n - 1.0);
+            dv[k] -= f;
+            dv[k + 1] += f;
+        }
+    }
+}
+
+/// Classical fourth-order Runge-Kutta, written here only as an independent check.
+fn rk4(n: f64, gamma: f64, l: usize, t_end: f64, h: f64) -> (Vec<f64>, Vec<f64>) {
+    let mut x = vec![0.0; l];
+    let mut v = vec![0.0; l];
+    v[0] = 1.0;
+    let steps = (t_end / h).round() as usize;
+    let (mut k1x, mut k1v, mut k2x, mut k2v) =
+        (vec![0.0; l], vec![0.0; l], vec![0.0; l], vec![0.0; l]);
+    let (mut k3x, mut k3v, mut k4x, mut k4v) =
+        (vec![0.0; l], vec![0.0; l], vec![0.0; l], vec![0.0; l]);
+    let (mut xt, mut vt) = (vec![0.0; l], vec![0.0; l]);
+    for _ in 0..steps {
+        rhs(n, gamma, &x, &v, &mut k1x, &mut k1v);
+        for k in 0..l {
+            xt[k] = x[k] + 0.5 * h * k1x[k];
+            vt[k] = v[k] + 0.5 * h * k1v[k];
+        }
+        rhs(n, gamma, &xt, &vt, &mut k2x, &mut k2v);
+        for k in 0..l {
+            xt[k] = x[k] + 0.5 * h * k2x[k];
+            vt[k] = v[k] + 0.5 * h * k2v[k];
+        }
+        rhs(n, gamma, &xt, &vt, &mut k3x, &mut k3v);
+        for k in 0..l {
+            xt[k] = x[k] + h * k3x[k];
+            vt[k] = v[k] + h * k3v[k];
+        }
+        rhs(n, gamma, &xt, &vt, &mut k4x, &mut k4v);
+        for k in 0..l {
+            x[k] += h / 6.0 * (k1x[k] + 2.0 * k2x[k] + 2.0 * k3x[k] + k4x[k]);
+            v[k] += h / 6.0 * (k1v[k] + 2.0 * k2v[k] + 2.0 * k3v[k] + k4v[k]);
+        }
+    }
+    (x, v)
+}
+
+#[test]
+fn the_scheme_converges_to_an_independent_runge_kutta_solution() {
+    for (n, gamma) in [(2.0, 0.02), (2.5, 0.02)] {
+        let t_end = 40.0;
+        let run = |dt: f64| {
+            let mut s = spec(n, gamma, t_end, dt);
+            s.n_granules = Some(RunSpec::new(n, gamma, t_end).default_granules());
+            s.snapshot_times = vec![t_end];
+            simulate(&s).unwrap().snapshots.pop().unwrap()
+        };
+        let l = RunSpec::new(n, gamma, t_end).default_granules();
+        // RK4 at dt = 0.0025 is far more accurate than the scheme at 0.01 and
+        // 0.005 (fourth order against second), so it serves as the reference.
+        let (_, vr) = rk4(n, gamma, l, t_end, 0.0025);
+        let vs = vr.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let e1 = max_diff(&run(0.01).v, &vr) / vs;
+        let e2 = max_diff(&run(0.005).v, &vr) / vs;
+        // The scheme's error against the independent solution must itself be
+        // second order (ratio 4 under halving; 3.3 to 4.7 as in the convergence
+        // test) and small.
+        let ratio = e1 / e2;
+        assert!(
+            (3.3..4.7).contains(&ratio),
+            "n={n}: error ratio {ratio} ({e1:e} -> {e2:e})"
+        );
+        assert!(
+            e2 < 1e-4,
+            "n={n}: relative velocity error {e2:e} at dt = 0.005"
+        );
+    }
+}
