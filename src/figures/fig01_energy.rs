@@ -11,7 +11,7 @@
 use super::{absent, judge, runs, Criterion, FigureError, Mode, RunSet, Stage, StageOutput};
 use crate::analysis::energy;
 use crate::ledger::{Equation, FigureMeta, Residual};
-use crate::plot::{Figure, Marker, Panel, Series, Style};
+use crate::plot::{Figure, Panel, Series, Style};
 use crate::sim::RunSpec;
 use crate::table::LongTable;
 use crate::theory;
@@ -114,7 +114,7 @@ impl Stage for Fig01 {
             y_log: true,
             ..Panel::default()
         };
-        let markers = [Marker::Circle, Marker::Square, Marker::Diamond];
+        let markers = crate::plot::MARKER_CYCLE;
         let mut residuals = Vec::new();
         for (i, &g) in gammas(mode).iter().enumerate() {
             let tr = get(g, dt)?;

@@ -11,7 +11,7 @@
 use super::{judge, runs, Criterion, FigureError, Mode, RunSet, Stage, StageOutput};
 use crate::analysis::{fit, profile};
 use crate::ledger::{Claim, Equation, FigureMeta, Residual};
-use crate::plot::{Figure, Marker, Panel, Series, Style};
+use crate::plot::{Figure, Panel, Series, Style};
 use crate::sim::RunSpec;
 use crate::table::LongTable;
 use crate::theory;
@@ -184,13 +184,7 @@ pub(crate) fn build_profiles(
     let mut panels = Vec::new();
     let mut residuals = Vec::new();
     let mut resid_by_gamma = Vec::new();
-    let markers = [
-        Marker::Circle,
-        Marker::Square,
-        Marker::Diamond,
-        Marker::Triangle,
-        Marker::Cross,
-    ];
+    let markers = crate::plot::MARKER_CYCLE;
     for (p, &g) in GAMMAS.iter().enumerate() {
         let tr = set.get(id, &runs::cylinder(g, dt, mode))?;
         let tr2 = set.get(id, &runs::cylinder(g, dt2, mode))?;

@@ -14,7 +14,7 @@ use super::sph_common::{self as sc, push};
 use super::{absent, judge, Criterion, FigureError, Mode, RunSet, Stage, StageOutput};
 use crate::analysis::energy;
 use crate::ledger::{Equation, FigureMeta, Residual};
-use crate::plot::{Figure, Marker, Panel, Series, Style};
+use crate::plot::{Figure, Panel, Series, Style};
 use crate::sim::{RunSpec, Sample, Trace};
 use crate::table::LongTable;
 use crate::theory;
@@ -62,14 +62,7 @@ impl Stage for Fig07 {
         ]);
         let mut panel_a =
             Panel::new("(a) total energy, spheres (n = 5/2)", "t", "E(t)").with_log_y();
-        let markers = [
-            Marker::Circle,
-            Marker::Square,
-            Marker::Diamond,
-            Marker::Triangle,
-            Marker::Star,
-            Marker::Cross,
-        ];
+        let markers = crate::plot::MARKER_CYCLE;
         let mut residuals = Vec::new();
         for (i, &gp) in sc::GAMMAS_MID.iter().enumerate() {
             let g = sc::g(mode, gp);

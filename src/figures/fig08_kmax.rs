@@ -14,7 +14,7 @@ use super::sph_common::{self as sc, push};
 use super::{judge, runs, Criterion, FigureError, Mode, RunSet, Stage, StageOutput};
 use crate::analysis::{energy, fit};
 use crate::ledger::{Equation, FigureMeta, Residual};
-use crate::plot::{Figure, Marker, Panel, Series, Style};
+use crate::plot::{Figure, Panel, Series, Style};
 use crate::sim::{RunSpec, Trace};
 use crate::table::LongTable;
 use crate::theory::NesterenkoConstants;
@@ -77,13 +77,7 @@ impl Stage for Fig08 {
         let mut panel = Panel::new("k_max(t), spheres (n = 5/2)", "t", "k_max")
             .with_log_x()
             .with_log_y();
-        let markers = [
-            Marker::Circle,
-            Marker::Square,
-            Marker::Diamond,
-            Marker::Triangle,
-            Marker::Star,
-        ];
+        let markers = crate::plot::MARKER_CYCLE;
         let mut residuals = Vec::new();
         for (i, &gp) in sc::GAMMAS.iter().enumerate() {
             let g = sc::g(mode, gp);

@@ -19,7 +19,7 @@ use super::sph_common::{self as sc, push};
 use super::{judge, runs, Criterion, FigureError, Mode, RunSet, Stage, StageOutput};
 use crate::analysis::sphere;
 use crate::ledger::{Equation, FigureMeta, Residual};
-use crate::plot::{Figure, Marker, Panel, Series, Style};
+use crate::plot::{Figure, Panel, Series, Style};
 use crate::sim::{RunSpec, Snapshot, Trace};
 use crate::table::LongTable;
 use crate::theory;
@@ -116,13 +116,7 @@ impl Stage for Fig09 {
         let mut panels = Vec::new();
         let mut residuals = Vec::new();
         let letters = ["a", "b", "c", "d"];
-        let markers = [
-            Marker::Circle,
-            Marker::Square,
-            Marker::Diamond,
-            Marker::Triangle,
-            Marker::Star,
-        ];
+        let markers = crate::plot::MARKER_CYCLE;
         for (pi_, &gp) in sc::GAMMAS_PROFILE.iter().enumerate() {
             let g = sc::g(mode, gp);
             let (tr, tr2) = sc::pair(set, self.id(), gp, mode)?;

@@ -15,7 +15,7 @@ use super::{judge, Criterion, FigureError, Mode, RunSet, Stage, StageOutput};
 use crate::analysis::ejection::{ContactCensus, Reading};
 use crate::analysis::sphere;
 use crate::ledger::{Equation, FigureMeta, Residual};
-use crate::plot::{Figure, Marker, Panel, Series, Style};
+use crate::plot::{Figure, Panel, Series, Style};
 use crate::sim::{RunSpec, Trace};
 use crate::table::LongTable;
 use crate::theory;
@@ -62,14 +62,7 @@ impl Stage for Fig10 {
         ]);
         let mut panel =
             Panel::new("|v_b| at ejection vs t, spheres (n = 5/2)", "t", "-v_b").with_log_y();
-        let markers = [
-            Marker::Circle,
-            Marker::Square,
-            Marker::Diamond,
-            Marker::Triangle,
-            Marker::Star,
-            Marker::Cross,
-        ];
+        let markers = crate::plot::MARKER_CYCLE;
         let mut residuals = Vec::new();
         let mut readings = Vec::new();
         for (i, &gp) in sc::GAMMAS_MID.iter().enumerate() {

@@ -106,6 +106,16 @@ pub enum Marker {
     Star,
 }
 
+/// The order in which figures give markers to successive series.
+pub const MARKER_CYCLE: [Marker; 6] = [
+    Marker::Circle,
+    Marker::Square,
+    Marker::Diamond,
+    Marker::Triangle,
+    Marker::Star,
+    Marker::Cross,
+];
+
 /// Why a figure could not be rendered.
 /// Series are named by their label, or `#k` (1-based) when the label is
 /// empty; panels by their title.
