@@ -23,10 +23,12 @@ figures: $(BIN)
 report: $(BIN)
 	$(BIN) report
 
-## The test suite: unit and integration tests (tiny-parameter end-to-end test of
-## every figure stage included), the quick reproduction checked against the
-## expected ledger, and a real-browser check of the quick report.
-test: test-rust test-quick test-browser
+## The test suite: the quick reproduction checked against the expected ledger,
+## a real-browser check of the quick report, then the integration tests
+## (tiny-parameter end-to-end test of every figure stage included), whose
+## summary line closes the output.
+test: test-quick test-browser
+	$(MAKE) --no-print-directory test-rust
 
 test-rust:
 	$(CARGO) test --release --locked
