@@ -93,6 +93,43 @@ pub struct FigureMeta {
     pub quick: bool,
 }
 
+impl FigureMeta {
+    /// The parts of a stage's metadata that follow from its id alone: where
+    /// the pipeline writes its table and images ([`data_path`],
+    /// [`image_paths`]) and the command that regenerates them. Stages fill the
+    /// rest and take these with `..FigureMeta::files_of(id, quick)`; the
+    /// pipeline sets the wall time.
+    pub fn files_of(id: &str, quick: bool) -> FigureMeta {
+        FigureMeta {
+            id: id.into(),
+            title: String::new(),
+            caption: String::new(),
+            equations: Vec::new(),
+            residuals: Vec::new(),
+            claims: Vec::new(),
+            command: format!("granchain figures --only {id} && granchain report"),
+            source: String::new(),
+            data: data_path(id),
+            images: image_paths(id).to_vec(),
+            dt: 0.0,
+            dt2: 0.0,
+            notes: Vec::new(),
+            wall_seconds: 0.0,
+            quick,
+        }
+    }
+}
+
+/// The data table of stage `id`, relative to the output root.
+pub fn data_path(id: &str) -> String {
+    format!("data/{id}.csv")
+}
+
+/// The PNG and SVG of stage `id`, relative to the output root.
+pub fn image_paths(id: &str) -> [String; 2] {
+    [format!("figures/{id}.png"), format!("figures/{id}.svg")]
+}
+
 /// Where a generated file came from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Provenance {

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::figures::{self, FigureError, Mode, RunSet};
-use crate::ledger::{Claim, FigureMeta, Ledger};
+use crate::ledger::{self, Claim, FigureMeta, Ledger};
 use crate::plot::{self, PlotError};
 use crate::report::{self, ReportError, ReportInput};
 use crate::sim::{self, RunSpec, SimError, Trace};
@@ -189,7 +189,7 @@ pub fn run_figures(
         let out = st.build(&set, mode)?;
         let id = st.id();
         let header = store::provenance_header(&prov, &out.params);
-        store::write_csv(&data.join(format!("{id}.csv")), &out.table, &header)?;
+        store::write_csv(&opts.root.join(ledger::data_path(id)), &out.table, &header)?;
         if let Some(mut fig) = out.figure {
             fig.footer = Some(format!(
                 "granchain {} ({}{}) {}{}",
@@ -207,8 +207,9 @@ pub fn run_figures(
                 id: id.into(),
                 source,
             })?;
-            store::write_atomic(&opts.root.join(format!("figures/{id}.png")), &png)?;
-            store::write_atomic(&opts.root.join(format!("figures/{id}.svg")), svg.as_bytes())?;
+            let [png_path, svg_path] = ledger::image_paths(id);
+            store::write_atomic(&opts.root.join(png_path), &png)?;
+            store::write_atomic(&opts.root.join(svg_path), svg.as_bytes())?;
         }
         let mut meta: FigureMeta = out.meta;
         meta.wall_seconds = start.elapsed().as_secs_f64();

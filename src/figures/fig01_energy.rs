@@ -374,10 +374,7 @@ impl Stage for Fig01 {
             ],
             residuals,
             claims: claims.iter().map(|c| c.id.clone()).collect(),
-            command: "granchain figures --only fig01 && granchain report".into(),
             source: "src/figures/fig01_energy.rs".into(),
-            data: "data/fig01.csv".into(),
-            images: vec!["figures/fig01.png".into(), "figures/fig01.svg".into()],
             dt,
             dt2,
             notes: vec![
@@ -388,8 +385,7 @@ impl Stage for Fig01 {
                     "Runs to gamma t = 20.".into()
                 },
             ],
-            wall_seconds: 0.0,
-            quick: mode.quick,
+            ..FigureMeta::files_of("fig01", mode.quick)
         };
         Ok(StageOutput {
             table: table.finish(),

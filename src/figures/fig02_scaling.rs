@@ -380,10 +380,7 @@ pub(crate) fn build_profiles(
         ],
         residuals,
         claims: claims.iter().map(|c| c.id.clone()).collect(),
-        command: format!("granchain figures --only {id} && granchain report"),
         source: if corrected { "src/figures/fig03_corrected.rs (shared code in src/figures/fig02_scaling.rs)".into() } else { "src/figures/fig02_scaling.rs".into() },
-        data: format!("data/{id}.csv"),
-        images: vec![format!("figures/{id}.png"), format!("figures/{id}.svg")],
         dt,
         dt2,
         notes: vec![
@@ -391,8 +388,7 @@ pub(crate) fn build_profiles(
             "The theory normalisation (b = t^(1/6), lambda = t^(1/3) with no extra constants, E_p = 0.947 E) is the paper's; the residuals test it.".into(),
             format!("Figure {fig} of the paper."),
         ],
-        wall_seconds: 0.0,
-        quick: mode.quick,
+        ..FigureMeta::files_of(id, mode.quick)
     };
     Ok(StageOutput {
         table: table.finish(),

@@ -316,15 +316,11 @@ impl Stage for Fig04 {
             ],
             residuals,
             claims: claims.iter().map(|c| c.id.clone()).collect(),
-            command: "granchain figures --only fig04 && granchain report".into(),
             source: "src/figures/fig04_backscatter.rs".into(),
-            data: "data/fig04.csv".into(),
-            images: vec!["figures/fig04.png".into(), "figures/fig04.svg".into()],
             dt,
             dt2,
             notes,
-            wall_seconds: 0.0,
-            quick: mode.quick,
+            ..FigureMeta::files_of(id, mode.quick)
         };
         Ok(StageOutput {
             table: table.finish(),

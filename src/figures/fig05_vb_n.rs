@@ -175,10 +175,7 @@ impl Stage for Fig05 {
             ],
             residuals,
             claims: Vec::new(),
-            command: "granchain figures --only fig05 && granchain report".into(),
             source: "src/figures/fig05_vb_n.rs".into(),
-            data: "data/fig05.csv".into(),
-            images: vec!["figures/fig05.png".into(), "figures/fig05.svg".into()],
             dt,
             dt2,
             notes: vec![
@@ -187,8 +184,7 @@ impl Stage for Fig05 {
                 format!("Ejection reading per run: {}.", readings.join("; ")),
                 monotone_note,
             ],
-            wall_seconds: 0.0,
-            quick: mode.quick,
+            ..FigureMeta::files_of("fig05", mode.quick)
         };
         Ok(StageOutput {
             table: table.finish(),

@@ -234,10 +234,7 @@ impl Stage for Fig06 {
             ],
             residuals,
             claims: Vec::new(),
-            command: "granchain figures --only fig06 && granchain report".into(),
             source: "src/figures/fig06_vb_gamma.rs".into(),
-            data: "data/fig06.csv".into(),
-            images: vec!["figures/fig06.png".into(), "figures/fig06.svg".into()],
             dt,
             dt2,
             notes: vec![
@@ -247,8 +244,7 @@ impl Stage for Fig06 {
                 min_note,
                 if mode.quick { "Quick mode: the same points as the full mode (the runs are short), at the coarser time steps.".into() } else { "Full mode.".into() },
             ],
-            wall_seconds: 0.0,
-            quick: mode.quick,
+            ..FigureMeta::files_of("fig06", mode.quick)
         };
         Ok(StageOutput {
             table: table.finish(),

@@ -277,18 +277,14 @@ impl Stage for Fig07 {
             ],
             residuals,
             claims: claims.iter().map(|c| c.id.clone()).collect(),
-            command: "granchain figures --only fig07 && granchain report".into(),
             source: "src/figures/fig07_energy.rs".into(),
-            data: "data/fig07.csv".into(),
-            images: vec!["figures/fig07.png".into(), "figures/fig07.svg".into()],
             dt,
             dt2,
             notes: vec![
                 format!("Energy split: {DEF_SPLIT}."),
                 "Runs to gamma t = 20 (in quick mode too: every gamma here ends by t = 2000).".into(),
             ],
-            wall_seconds: 0.0,
-            quick: mode.quick,
+            ..FigureMeta::files_of("fig07", mode.quick)
         };
         Ok(StageOutput {
             table: table.finish(),

@@ -233,10 +233,7 @@ impl Stage for Fig08 {
             ],
             residuals,
             claims: claims.iter().map(|c| c.id.clone()).collect(),
-            command: "granchain figures --only fig08 && granchain report".into(),
             source: "src/figures/fig08_kmax.rs".into(),
-            data: "data/fig08.csv".into(),
-            images: vec!["figures/fig08.png".into(), "figures/fig08.svg".into()],
             dt,
             dt2,
             notes: vec![
@@ -244,8 +241,7 @@ impl Stage for Fig08 {
                 format!("Runs: gamma = 0 to t = {}, the others to gamma t = 20{}.", t0.spec.t_end, if mode.quick { format!(" capped at t = {}; sph.kmax_lead at gamma = {gl}", runs::QUICK_T_CAP) } else { String::new() }),
                 format!("pi/(2 alpha) = {:.4} granules.", 0.5 * nc.width),
             ],
-            wall_seconds: 0.0,
-            quick: mode.quick,
+            ..FigureMeta::files_of("fig08", mode.quick)
         };
         Ok(StageOutput {
             table: table.finish(),

@@ -270,10 +270,7 @@ impl Stage for Fig09 {
             ],
             residuals,
             claims: claims.iter().map(|c| c.id.clone()).collect(),
-            command: "granchain figures --only fig09 && granchain report".into(),
             source: "src/figures/fig09_scaling.rs".into(),
-            data: "data/fig09.csv".into(),
-            images: vec!["figures/fig09.png".into(), "figures/fig09.svg".into()],
             dt,
             dt2,
             notes: vec![
@@ -281,8 +278,7 @@ impl Stage for Fig09 {
                 format!("Times: gamma t = 1, 2, 4, 6, 8 with friction; t = {:?} without.", runs::SPH_SNAPSHOT_FRAC0.map(|f| f * end).iter().chain([end].iter()).collect::<Vec<_>>()),
                 format!("The continuum profile itself has K/U = 2n/(n+2) = {ratio_theory:.4}, not the virial n/2 = 1.25 the paper uses to fix A0; sph.kinetic_potential_ratio measures the discrete wave's time-averaged K/U."),
             ],
-            wall_seconds: 0.0,
-            quick: mode.quick,
+            ..FigureMeta::files_of("fig09", mode.quick)
         };
         Ok(StageOutput {
             table: table.finish(),

@@ -245,10 +245,7 @@ impl Stage for Fig10 {
             ],
             residuals,
             claims: claims.iter().map(|c| c.id.clone()).collect(),
-            command: "granchain figures --only fig10 && granchain report".into(),
             source: "src/figures/fig10_vb_t.rs".into(),
-            data: "data/fig10.csv".into(),
-            images: vec!["figures/fig10.png".into(), "figures/fig10.svg".into()],
             dt,
             dt2,
             notes: vec![
@@ -256,8 +253,7 @@ impl Stage for Fig10 {
                 "Plotted: -v_b on a log axis; every ejection is a point (thinned to about 60 per gamma for the plot, all in the CSV).".into(),
                 "Runs to gamma t = 20 (in quick mode too: every gamma here ends by t = 2000).".into(),
             ],
-            wall_seconds: 0.0,
-            quick: mode.quick,
+            ..FigureMeta::files_of("fig10", mode.quick)
         };
         Ok(StageOutput {
             table: table.finish(),

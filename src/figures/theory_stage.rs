@@ -266,17 +266,13 @@ impl Stage for TheoryStage {
             ],
             residuals,
             claims: claims.iter().map(|c| c.id.clone()).collect(),
-            command: "granchain figures --only theory && granchain report".into(),
             source: "src/figures/theory_stage.rs (closed forms in src/theory/)".into(),
-            data: "data/theory.csv".into(),
-            images: vec!["figures/theory.png".into(), "figures/theory.svg".into()],
             dt,
             dt2,
             notes: vec![
                 "eq:bessel solves the doubly infinite chain struck at k = 1, not the chain with an open end at k = 1 that the paper's granular chain has; the free-end chain is solved by the image sum J_(2k-2)(2t) + J_(2k)(2t) (a slip of the paper, found by the theory module's tests).".into(),
             ],
-            wall_seconds: 0.0,
-            quick: mode.quick,
+            ..FigureMeta::files_of(id, mode.quick)
         };
         Ok(StageOutput {
             table: table.finish(),
