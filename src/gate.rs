@@ -55,7 +55,7 @@ pub struct Measured<'a> {
 }
 
 /// The reason every gate tolerance has.
-pub const RULE: &str = "runs are deterministic (bit-identical at any thread count), so a value changes only when the code does; the gate allows a claim to move by its own numerical uncertainty (the dt vs dt2 difference, with any fit error), a figure residual by its own dt vs dt2 difference (|value - value_dt2|; none when the residual has no dt2 value), and either at least 1e-9 relative for harmless floating-point reordering; more than that means the reproduction changed and the expected values must be updated on purpose (granchain check --update --why ...)";
+pub const RULE: &str = "runs are deterministic (bit-identical at any thread count), so a value changes only when the code does; the gate allows a claim to move by its own tolerance (the quadrature sum of its tolerance_parts: always the time-step difference |value(dt) - value(dt2)|, and where the claim lists it, the fit-window sensitivity, the largest change when the fit window is shifted or shrunk by 25 %, or the snapshot-time sensitivity of a value read from a field at one instant), a figure residual by its own dt vs dt2 difference (|value - value_dt2|; none when the residual has no dt2 value), and either at least 1e-9 relative for harmless floating-point reordering; more than that means the reproduction changed and the expected values must be updated on purpose (granchain check --update --why ...)";
 
 /// The floor every gate tolerance has: 1e-9 relative (floating-point
 /// reordering), and 1e-15 absolute so that a zero value has a tolerance.

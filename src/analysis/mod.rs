@@ -4,6 +4,7 @@
 
 pub mod ejection;
 pub mod energy;
+pub mod field;
 pub mod fit;
 pub mod profile;
 pub mod pulse;

@@ -374,19 +374,25 @@ impl EnergyDecay {
             .near(1.0, 0.1, &why)
     }
 
-    /// gamma t at the end of the collapse gamma's run.
-    fn end_gt(&self, pair: &Pair) -> f64 {
-        pair.main.spec.t_end * self.gamma_collapse
+    /// How far the collapse times are looked for on the primary run, in
+    /// words: "gamma t = 20 (the end of the run)" or "gamma t = 18.18
+    /// (where the split loses the pulse)".
+    fn end_gt(&self, pair: &Pair) -> String {
+        scan_end(&pair.main, self.gamma_collapse)
     }
 
-    /// gamma t of the abrupt drop of the pulse energy at `gamma_collapse`.
+    /// gamma t of the abrupt drop of the pulse energy at `gamma_collapse`,
+    /// looked for while the split identifies the pulse.
     fn t_drop(&self, t: &Trace) -> f64 {
-        energy::t_abrupt_drop(&t.samples, self.gamma_collapse, self.law.rate).unwrap_or(f64::NAN)
+        let samples = pulse::identified(&t.samples);
+        energy::t_abrupt_drop(samples, self.gamma_collapse, self.law.rate).unwrap_or(f64::NAN)
     }
 
-    /// gamma t at which the backscattered energy overtakes the pulse's.
+    /// gamma t at which the backscattered energy overtakes the pulse's,
+    /// looked for while the split identifies the pulse.
     fn t_cross(&self, t: &Trace) -> f64 {
-        energy::t_backscatter_exceeds_pulse(&t.samples, self.gamma_collapse).unwrap_or(f64::NAN)
+        let samples = pulse::identified(&t.samples);
+        energy::t_backscatter_exceeds_pulse(samples, self.gamma_collapse).unwrap_or(f64::NAN)
     }
 
     fn drop_claim(&self, j: &Judge, pair: &Pair) -> Claim {
@@ -396,7 +402,7 @@ impl EnergyDecay {
             self.law.rate_text, self.n
         );
         let unseen = format!(
-            "no faster-than-exponential drop of the pulse energy up to gamma t = {} (the end of the run) at either time step",
+            "no faster-than-exponential drop of the pulse energy up to {} at either time step",
             self.end_gt(pair)
         );
         let paper = self.paper.t_drop;
@@ -414,7 +420,7 @@ impl EnergyDecay {
             self.n
         );
         let unseen = format!(
-            "the backscattered energy never exceeds the pulse energy up to gamma t = {} at either time step",
+            "the backscattered energy never exceeds the pulse energy up to {} at either time step",
             self.end_gt(pair)
         );
         let paper = self.paper.t_cross;
@@ -570,7 +576,8 @@ impl EnergyDecay {
             push(&mut panel, Series::new(label, points, style, color));
         }
         // The end of the run in gamma t, to a thousandth (as printed).
-        let end = (g * tr.spec.t_end * 1e3).round() / 1e3;
+        let end_gt = (g * tr.spec.t_end * 1e3).round() / 1e3;
+        let end = scan_end(tr, g);
         let loss = pulse::pulse_loss(all);
         if let Some(l) = loss {
             layout::push_vline(
@@ -582,27 +589,44 @@ impl EnergyDecay {
             );
         }
         panel.notes = vec![
-            event_note("abrupt drop", facts.t_drop, self.paper.t_drop, end),
+            event_note("abrupt drop", facts.t_drop, self.paper.t_drop, &end),
             event_note(
                 "backscatter > pulse",
                 facts.t_cross,
                 self.paper.t_cross,
-                end,
+                &end,
             ),
-            loss_note(loss.map(|l| (g * l.t, l)), end),
+            loss_note(loss.map(|l| (g * l.t, l)), end_gt),
         ];
         panel
     }
 }
 
 /// "abrupt drop at gamma t = 9.68 (paper 8.3)", or "... not seen by gamma t
-/// = 20 (paper 8.3)" when the event never happened (`gt` not finite) up to
-/// `end`, the end of the run.
-fn event_note(what: &str, gt: f64, paper: f64, end: f64) -> String {
+/// = 20 (the end of the run) (paper 8.3)" when the event never happened
+/// (`gt` not finite) up to `end` ([`scan_end`]).
+fn event_note(what: &str, gt: f64, paper: f64, end: &str) -> String {
     if gt.is_finite() {
         format!("{what} at gamma t = {gt:.2} (paper {paper})")
     } else {
-        format!("{what} not seen by gamma t = {end} (paper {paper})")
+        format!("{what} not seen by {end} (paper {paper})")
+    }
+}
+
+/// Up to where the collapse times are looked for on `tr` at friction
+/// `gamma`: the end of the run, or the sample where the split loses the
+/// pulse (`pulse::pulse_loss`); gamma t to a thousandth, as printed.
+fn scan_end(tr: &Trace, gamma: f64) -> String {
+    let r = |gt: f64| (gt * 1e3).round() / 1e3;
+    match pulse::pulse_loss(&tr.samples) {
+        Some(l) => format!(
+            "gamma t = {} (where the split loses the pulse)",
+            r(gamma * l.t)
+        ),
+        None => format!(
+            "gamma t = {} (the end of the run)",
+            r(gamma * tr.spec.t_end)
+        ),
     }
 }
 

@@ -22,7 +22,7 @@ use super::sph_common as sc;
 use super::{
     base_meta, layout, stage_basics, FigureError, Judge, Mode, PerMode, RunSet, Stage, StageOutput,
 };
-use crate::analysis::ejection::Reading;
+use crate::analysis::ejection::{self, Reading};
 use crate::analysis::sphere;
 use crate::ledger::{Claim, Equation, FigureMeta, Residual};
 use crate::plot::{Figure, Marker, Panel, Series, Style};
@@ -40,8 +40,8 @@ pub struct Params {
     /// A point counts only if the granule ejected at t is at least this far
     /// from the struck end: two pulse widths (2 pi/alpha = 9.9 granules).
     /// Nearer, the frictionless start-up transient alone backscatters
-    /// granules 1..6 at 0.071..0.003, comparable with or larger than the
-    /// friction effect.
+    /// granules too; the figure's note measures how much against the
+    /// crossed points (`transient_note`).
     pub k_formed: usize,
     /// The theory curves span this range of gamma.
     pub gamma_range: (f64, f64),
@@ -90,6 +90,8 @@ struct Points {
     /// Pulse formed / not formed.
     good: Vec<(f64, f64)>,
     bad: Vec<(f64, f64)>,
+    /// The ejected granule and v_b of each point of `bad`.
+    bad_granules: Vec<(usize, f64)>,
     /// Simulation over theory at the formed points.
     ratios: Vec<sc::Ratio>,
     residual: Option<Residual>,
@@ -109,6 +111,7 @@ fn points_at(
     for gm in gammas_at(t, p)? {
         let mut vals = [f64::NAN; 2];
         let mut formed = false;
+        let mut granule = 0;
         for (j, d) in [mode.dt(), mode.dt2()].into_iter().enumerate() {
             let tr = set.get("fig06", &spec(t, gm, d))?;
             let (reading, ej, _) = sc::ejections(&tr);
@@ -118,6 +121,7 @@ fn points_at(
                 let f = k >= p.k_formed;
                 if j == 0 {
                     formed = f;
+                    granule = k;
                 }
                 table.push(
                     "simulation",
@@ -128,6 +132,9 @@ fn points_at(
         let th = theory::sph_vb_hertz(gm, t, a0)?;
         if vals[0].is_finite() {
             if formed { &mut out.good } else { &mut out.bad }.push((gm, vals[0]));
+            if !formed {
+                out.bad_granules.push((granule, vals[0]));
+            }
         }
         if vals[0].is_finite() && formed {
             out.ratios.push(sc::Ratio {
@@ -178,6 +185,8 @@ struct Curves {
     residuals: Vec<Residual>,
     /// The times with points whose pulse had not formed.
     unformed: Vec<String>,
+    /// The ejected granule and v_b of every such point.
+    unformed_points: Vec<(usize, f64)>,
     /// Simulation over theory at every formed point.
     ratios: Vec<sc::Ratio>,
     /// Whether any run supports the contact-opening reading.
@@ -191,6 +200,7 @@ fn curves(set: &RunSet, mode: Mode, p: &Params, a0: f64) -> Result<Curves, Figur
         panel: Panel::new(title, "gamma", "v_b").with_log_x(),
         residuals: Vec::new(),
         unformed: Vec::new(),
+        unformed_points: Vec::new(),
         ratios: Vec::new(),
         any_opening: false,
     };
@@ -214,6 +224,7 @@ fn curves(set: &RunSet, mode: Mode, p: &Params, a0: f64) -> Result<Curves, Figur
         if !pts.bad.is_empty() {
             c.unformed.push(format!("t = {t}"));
         }
+        c.unformed_points.extend(pts.bad_granules);
         let good = name_once(
             &mut good_named,
             !pts.good.is_empty(),
@@ -246,6 +257,51 @@ fn claim(mode: Mode, p: &Params, ratios: &[sc::Ratio]) -> Claim {
     )
 }
 
+/// What the frictionless run (as long as the first time's runs) says of the
+/// crossed points: the velocity at which the start-up transient alone ejects
+/// the granules nearer than `k_formed`, and how it compares with the
+/// simulated v_b of each crossed point (same granule). Empty without
+/// crossed points.
+fn transient_note(
+    set: &RunSet,
+    mode: Mode,
+    p: &Params,
+    crossed: &[(usize, f64)],
+) -> Result<String, FigureError> {
+    if crossed.is_empty() {
+        return Ok(String::new());
+    }
+    let tr = set.get("fig06", &spec(p.times[0], 0.0, mode.dt()))?;
+    // Without friction the granules near the struck end open their contacts
+    // (the velocity minimum is not recorded for them).
+    let ej = ejection::ejections(&tr, Reading::ContactOpening);
+    let free = |k: usize| ej.iter().find(|e| e.granule == k).map(|e| e.v);
+    let near: Vec<(usize, f64)> = (1..p.k_formed)
+        .filter_map(|k| Some((k, free(k)?)))
+        .collect();
+    let ratios: Vec<f64> = crossed
+        .iter()
+        .filter_map(|&(k, v)| Some((free(k)? / v).abs()))
+        .filter(|r| r.is_finite())
+        .collect();
+    let (Some(first), Some(last)) = (near.first(), near.last()) else {
+        return Ok(" The frictionless run ejects none of those granules in its time.".into());
+    };
+    let lo = ratios.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = ratios.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let verdict = if lo >= 1.0 {
+        "the transient alone is larger than the simulated |v_b| at every crossed point"
+    } else if hi >= 1.0 {
+        "the transient alone is larger than the simulated |v_b| at some crossed points"
+    } else {
+        "the transient alone is below the simulated |v_b| at every crossed point"
+    };
+    Ok(format!(
+        " Without friction (run to t = {}), the start-up transient alone ejects granules {}..{} (their contacts open) at v = {:.4}..{:.4}; at the crossed points its |v| is {lo:.2} to {hi:.2} times the simulated |v_b| of the same granule: {verdict}.",
+        tr.spec.t_end, first.0, last.0, first.1, last.1
+    ))
+}
+
 /// `label` for the first non-empty series of a kind, then none.
 fn name_once(named: &mut bool, non_empty: bool, label: &str) -> String {
     if *named || !non_empty {
@@ -269,6 +325,7 @@ impl Stage for Fig06 {
                     .map(move |g| (t, g))
             })
             .flat_map(|(t, g)| runs::both(mode, |dt| spec(t, g, dt)))
+            .chain(runs::both(mode, |dt| spec(p.times[0], 0.0, dt)))
             .collect()
     }
 
@@ -279,9 +336,11 @@ impl Stage for Fig06 {
             mut panel,
             residuals,
             unformed,
+            unformed_points,
             ratios,
             any_opening,
         } = curves(set, mode, &p, sc::constants()?.a0)?;
+        let transient = transient_note(set, mode, &p, &unformed_points)?;
         let claim = claim(mode, &p, &ratios);
         let reading = sc::reading_short(if any_opening {
             Reading::ContactOpening
@@ -306,7 +365,7 @@ impl Stage for Fig06 {
             notes: vec![
                 format!("Simulated points (not in the paper): for each t, gamma = gamma* x {:?} with gamma* = 9/(4t) the minimum of eq:vbhertz; each run lasts to max(1.5 t, t + 10); v_b is the ejection velocity of the granule ejected at t, interpolated in time between the two ejections around it.", p.factors),
                 format!("Ejection reading: {reading}. The contact-opening reading is used for a run only where every contact the pulse passed opened exactly once."),
-                format!("A point whose ejected granule is < {} (two pulse widths from the struck end) is drawn as a cross: there the solitary wave has not formed and the frictionless start-up transient dominates. Times with such points: {}.", p.k_formed, if unformed.is_empty() { "none".to_string() } else { unformed.join(", ") }),
+                format!("A point whose ejected granule is < {} (two pulse widths from the struck end) is drawn as a cross: there the solitary wave has not formed. Times with such points: {}.{transient}", p.k_formed, if unformed.is_empty() { "none".to_string() } else { unformed.join(", ") }),
                 minimum_note()?,
                 format!("The same points in every mode (the runs are short); this is the {} mode, at dt = {} and {}.", mode.name(), mode.dt(), mode.dt2()),
             ],

@@ -244,6 +244,38 @@ fn residual_notes(res: &[f64; 4], pair: &Pair, g: f64, nc: &NesterenkoConstants)
     notes
 }
 
+/// How the crest offset from eq:xiprime changes with t in each panel, from
+/// the offsets of its profiles in time order: the first and last, and
+/// whether it grows at every step, shrinks at every step, or neither.
+fn offsets_note(pairs: &[(f64, Pair)], nc: &NesterenkoConstants) -> String {
+    let parts: Vec<String> = pairs
+        .iter()
+        .filter_map(|(g, pair)| {
+            let offs: Vec<(f64, f64)> = profile_snaps(&pair.main)
+                .into_iter()
+                .filter_map(|s| Some((s.t, sphere::crest_offset(s, nc, *g)?)))
+                .collect();
+            let (first, last) = (offs.first()?, offs.last()?);
+            let steps: Vec<f64> = offs.windows(2).map(|w| w[1].1 - w[0].1).collect();
+            let trend = if steps.iter().all(|d| *d > 0.0) {
+                "grows at every step"
+            } else if steps.iter().all(|d| *d < 0.0) {
+                "shrinks at every step"
+            } else {
+                "neither grows nor shrinks at every step"
+            };
+            Some(format!(
+                "gamma = {g}: {:+.2} at t = {} to {:+.2} at t = {} ({trend})",
+                first.1, first.0, last.1, last.0
+            ))
+        })
+        .collect();
+    format!(
+        "Crest offset from eq:xiprime, in alpha xi, over each panel's times: {}.",
+        parts.join("; ")
+    )
+}
+
 /// The table rows of one snapshot's scaled profile.
 fn tabulate(
     table: &mut LongTable,
@@ -392,7 +424,8 @@ impl Stage for Fig09 {
             ],
             residuals,
             notes: vec![
-                format!("Scaling with the computed c0 = {:.4}, A0 = {:.4} (eq:constants with E = 1/2). Each profile is drawn aligned on its own crest (xi = k - k_crest + pi/(2 alpha)); each panel states beside that residual the one with xi of eq:xiprime as the paper defines it, and how far the last profile's crest lies from where eq:xiprime puts it.", nc.c0, nc.a0),
+                format!("Scaling with the computed c0 = {:.4}, A0 = {:.4} (eq:constants with E = 1/2). Each profile is drawn aligned on its own crest (xi = k - k_crest + pi/(2 alpha)); each panel states beside that residual the one with xi of eq:xiprime as the paper defines it, and the least and most offset (in alpha xi) of its profiles' crests from where eq:xiprime puts them.", nc.c0, nc.a0),
+                offsets_note(&pairs, &nc),
                 format!("Times: gamma t = {} with friction; t = {} without.", layout::list(&SPHERE_SNAPSHOTS.gamma_t), layout::list(&times)),
                 format!("The continuum profile itself has K/U = 2n/(n+2) = {ratio_theory:.4}, not the virial n/2 = 1.25 the paper uses to fix A0; sph.kinetic_potential_ratio measures the discrete wave's time-averaged K/U."),
             ],

@@ -131,6 +131,17 @@ impl Measure<'_> {
         self
     }
 
+    /// A further part of the tolerance, added in quadrature to the others;
+    /// `source` says what it contains. A value that is not finite leaves
+    /// the claim not tested, with `source` named in the judgement.
+    pub fn part(mut self, source: impl Into<String>, value: f64) -> Self {
+        self.parts.push(TolerancePart {
+            source: source.into(),
+            value,
+        });
+        self
+    }
+
     /// For an event the paper reports: when it was seen at neither time step
     /// (both values NaN), the claim is [`Measure::absent`] with this finding
     /// instead of being judged.

@@ -27,6 +27,7 @@ pub mod judge;
 pub mod layout;
 pub mod mode;
 pub mod runs;
+pub mod spacetime;
 pub mod sph_common;
 pub mod theory_stage;
 
@@ -160,6 +161,7 @@ pub fn registry() -> Vec<&'static dyn Stage> {
         &fig08_kmax::Fig08,
         &fig09_scaling::Fig09,
         &fig10_vb_t::Fig10,
+        &spacetime::SpaceTime,
         &theory_stage::TheoryStage,
     ]
 }

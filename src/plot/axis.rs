@@ -135,6 +135,10 @@ pub(super) fn draw_mesh<DB: DrawingBackend>(
         .bold_line_style(RGBColor(210, 210, 210))
         .light_line_style(RGBColor(238, 238, 238))
         .axis_style(BLACK);
+    if p.panel.heatmap.is_some() {
+        // Grid lines would draw over the colour map's pixels.
+        mesh.disable_mesh();
+    }
     if !p.panel.x_label.is_empty() {
         mesh.x_desc(p.panel.x_label.as_str());
     }

@@ -24,11 +24,13 @@
 mod axis;
 mod elements;
 mod geom;
+mod heat;
 mod panel;
 mod place;
 mod text;
 mod ticks;
 
+pub use heat::{Heatmap, SymLog};
 pub use ticks::{axis_ticks, format_value, Ticks};
 
 use geom::{clip_polyline, Rect};
@@ -68,6 +70,10 @@ pub struct Panel {
     /// Text lines drawn in a box where it covers no data: inside the plot
     /// area if there is room, else below it.
     pub notes: Vec<String>,
+    /// A colour map drawn under the series (linear axes only), with its
+    /// colour key right of the plot area; no text box goes over it.
+    #[serde(default)]
+    pub heatmap: Option<Heatmap>,
 }
 
 /// One curve or scatter.
@@ -136,6 +142,8 @@ pub struct PxRect {
 pub enum BoxKind {
     Legend,
     Notes,
+    /// The colour key of a colour map (always outside the plot area).
+    ColourKey,
 }
 
 /// A legend or notes box as drawn.
@@ -312,6 +320,11 @@ impl Panel {
         self.notes.push(note.into());
         self
     }
+
+    pub fn with_heatmap(mut self, map: Heatmap) -> Self {
+        self.heatmap = Some(map);
+        self
+    }
 }
 
 impl Series {
@@ -343,15 +356,10 @@ pub fn render_png(fig: &Figure) -> Result<Vec<u8>, PlotError> {
     let mut rgb = vec![0u8; w as usize * h as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        draw_figure(&root, fig, &prepared)?;
+        draw_figure(&root, fig, &prepared, &mut Rasters::Draw)?;
         root.present().map_err(draw_err)?;
     }
-    let mut png = Vec::with_capacity(rgb.len() / 8);
-    use image::ImageEncoder;
-    image::codecs::png::PngEncoder::new(&mut png)
-        .write_image(&rgb, w, h, image::ColorType::Rgb8)
-        .map_err(|e| PlotError::Encode(e.to_string()))?;
-    Ok(png)
+    encode_png(&rgb, (w, h))
 }
 
 /// Where each panel of the figure is drawn (plot area, axis ranges, legend
@@ -361,20 +369,68 @@ pub fn layout(fig: &Figure) -> Result<Vec<PanelLayout>, PlotError> {
     let prepared = prepare_figure(fig)?;
     let mut out = String::new();
     let root = SVGBackend::with_string(&mut out, (fig.width, fig.height)).into_drawing_area();
-    draw_figure(&root, fig, &prepared)
+    draw_figure(&root, fig, &prepared, &mut Rasters::Collect(Vec::new()))
 }
 
 /// Renders the figure to an SVG document. Text stays text (`<text>`
-/// elements, font-family sans-serif).
+/// elements, font-family sans-serif); a colour map is one embedded PNG
+/// `<image>` per panel, placed under everything else.
 pub fn render_svg(fig: &Figure) -> Result<String, PlotError> {
     let prepared = prepare_figure(fig)?;
     let mut out = String::new();
+    let mut rasters = Rasters::Collect(Vec::new());
     {
         let root = SVGBackend::with_string(&mut out, (fig.width, fig.height)).into_drawing_area();
-        draw_figure(&root, fig, &prepared)?;
+        draw_figure(&root, fig, &prepared, &mut rasters)?;
         root.present().map_err(draw_err)?;
     }
-    Ok(out)
+    match rasters {
+        Rasters::Collect(images) if !images.is_empty() => embed_rasters(&out, &images),
+        _ => Ok(out),
+    }
+}
+
+/// What the renderer does with a colour map's pixels: draws them (PNG), or
+/// collects them to embed as images afterwards (SVG).
+pub(crate) enum Rasters {
+    Draw,
+    Collect(Vec<Raster>),
+}
+
+/// A colour map's pixels: RGB rows from the top, `size` pixels, with the
+/// top left corner at `origin` (figure pixels).
+pub(crate) struct Raster {
+    pub origin: (i32, i32),
+    pub size: (u32, u32),
+    pub rgb: Vec<u8>,
+}
+
+fn encode_png(rgb: &[u8], (w, h): (u32, u32)) -> Result<Vec<u8>, PlotError> {
+    let mut png = Vec::with_capacity(rgb.len() / 8);
+    use image::ImageEncoder;
+    image::codecs::png::PngEncoder::new(&mut png)
+        .write_image(rgb, w, h, image::ColorType::Rgb8)
+        .map_err(|e| PlotError::Encode(e.to_string()))?;
+    Ok(png)
+}
+
+/// `svg` with each raster as an `<image>` right after the background
+/// rectangle, so that everything the renderer drew lies over it.
+fn embed_rasters(svg: &str, rasters: &[Raster]) -> Result<String, PlotError> {
+    use base64::Engine;
+    let at = svg
+        .find("<rect")
+        .and_then(|i| svg[i..].find("/>").map(|j| i + j + 2))
+        .ok_or_else(|| PlotError::Draw("svg without a background rectangle".into()))?;
+    let mut images = String::new();
+    for r in rasters {
+        let data = base64::engine::general_purpose::STANDARD.encode(encode_png(&r.rgb, r.size)?);
+        images.push_str(&format!(
+            "\n<image x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" preserveAspectRatio=\"none\" href=\"data:image/png;base64,{data}\"/>",
+            r.origin.0, r.origin.1, r.size.0, r.size.1
+        ));
+    }
+    Ok(format!("{}{images}{}", &svg[..at], &svg[at..]))
 }
 
 pub(crate) fn draw_err<E: std::error::Error + Send + Sync>(
@@ -494,7 +550,17 @@ fn prepare_panel(panel: &Panel) -> Result<PreparedPanel<'_>, PlotError> {
         converted.push(pts);
     }
 
-    let all = || converted.iter().flatten().flatten();
+    check_heatmap(panel)?;
+    // The colour map's corners count for the ranges, as data points do.
+    let corners: Vec<(f64, f64)> = panel
+        .heatmap
+        .iter()
+        .flat_map(|m| {
+            let ((a, b), (c, d)) = (m.x_range, m.y_range);
+            [(a, c), (b, d)]
+        })
+        .collect();
+    let all = || converted.iter().flatten().flatten().chain(&corners);
     let (x0, x1) = match fixed_x {
         Some(r) => r,
         None => auto_range(all().map(|p| p.0), panel.x_log).ok_or_else(|| no_data(panel, "x"))?,
@@ -536,6 +602,22 @@ fn prepare_panel(panel: &Panel) -> Result<PreparedPanel<'_>, PlotError> {
         rect,
         series,
     })
+}
+
+/// A colour map must be drawable, on linear axes.
+fn check_heatmap(panel: &Panel) -> Result<(), PlotError> {
+    let Some(map) = &panel.heatmap else {
+        return Ok(());
+    };
+    let problem = if panel.x_log || panel.y_log {
+        Some("a colour map needs linear axes".to_string())
+    } else {
+        map.problem()
+    };
+    match problem {
+        Some(p) => Err(PlotError::Layout(format!("panel '{}': {p}", panel.title))),
+        None => Ok(()),
+    }
 }
 
 fn no_data(panel: &Panel, axis: &'static str) -> PlotError {
@@ -627,6 +709,7 @@ fn draw_figure<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     fig: &Figure,
     prepared: &[PreparedPanel<'_>],
+    rasters: &mut Rasters,
 ) -> Result<Vec<PanelLayout>, PlotError> {
     root.fill(&WHITE).map_err(draw_err)?;
     let grid = match &fig.footer {
@@ -650,6 +733,6 @@ fn draw_figure<DB: DrawingBackend>(
     grid.split_evenly((fig.rows, fig.cols))
         .iter()
         .zip(prepared)
-        .map(|(cell, p)| panel::draw_panel(cell, p))
+        .map(|(cell, p)| panel::draw_panel(cell, p, rasters))
         .collect()
 }

@@ -15,8 +15,8 @@ use super::elements::{dash, draw_marker, Px};
 use super::place::{place_inside, Drawn, INSET, LEGEND_ORDER, NOTES_ORDER};
 use super::text::{draw_legend, draw_notes, Boxes, LegendLayout};
 use super::{
-    draw_err, marker_of, palette_color, stroke_of, BoxKind, PanelLayout, PlotError, PreparedPanel,
-    PxRect, Style, TextBox, FONT, MARKER_R, TITLE_PX,
+    draw_err, heat, marker_of, palette_color, stroke_of, BoxKind, PanelLayout, PlotError,
+    PreparedPanel, PxRect, Raster, Rasters, Style, TextBox, FONT, MARKER_R, TITLE_PX,
 };
 
 const MARGIN: u32 = 12;
@@ -56,6 +56,7 @@ type Area<DB> = DrawingArea<DB, Shift>;
 pub(super) fn draw_panel<DB: DrawingBackend>(
     cell: &Area<DB>,
     p: &PreparedPanel<'_>,
+    rasters: &mut Rasters,
 ) -> Result<PanelLayout, PlotError> {
     let body = cell.margin(MARGIN, MARGIN, MARGIN, MARGIN + 8);
     let body = if p.panel.title.is_empty() {
@@ -65,6 +66,15 @@ pub(super) fn draw_panel<DB: DrawingBackend>(
         // glyphs then; the 3-tuple loads the bold face.
         let style = (FONT, TITLE_PX, FontStyle::Bold);
         body.titled(&p.panel.title, style).map_err(draw_err)?
+    };
+    // A colour map's key takes a column right of everything else.
+    let (body, key_area) = match &p.panel.heatmap {
+        Some(_) => {
+            let w = body.dim_in_pixel().0;
+            let (main, key) = body.split_horizontally(w.saturating_sub(heat::KEY_W));
+            (main, Some(key))
+        }
+        None => (body, None),
     };
     let boxes = Boxes::measure(&body, p, INSET)?;
     let mut placed = None;
@@ -78,14 +88,60 @@ pub(super) fn draw_panel<DB: DrawingBackend>(
     let (chart_area, _) = split(&body, &boxes, placed.plan);
     let mut chart = build_chart(&chart_area, p)?;
     draw_mesh(&mut chart, p)?;
+    draw_heatmap(&chart, p, rasters)?;
     draw_data(&chart, p)?;
+    let key = match (&p.panel.heatmap, &key_area) {
+        (Some(map), Some(area)) => {
+            let plot = plot_rect(&chart);
+            Some(heat::draw_key(area, map, (plot.top, plot.bottom))?)
+        }
+        _ => None,
+    };
     if let (Some(r), Some(l)) = (&placed.legend, legend_layout(&boxes, placed.plan)) {
         draw_legend(&body, r, &boxes.entries, l)?;
     }
     if let Some(r) = &placed.notes {
         draw_notes(&body, r, &boxes.notes)?;
     }
-    Ok(layout_of(&chart, p, &placed))
+    let mut layout = layout_of(&chart, p, &placed);
+    layout.boxes.extend(key.map(|rect| TextBox {
+        kind: BoxKind::ColourKey,
+        rect,
+        inside: false,
+    }));
+    Ok(layout)
+}
+
+/// The colour map's pixels over the plot area: drawn, or collected to be
+/// embedded (`Rasters`).
+fn draw_heatmap<DB: DrawingBackend>(
+    chart: &Chart<'_, DB>,
+    p: &PreparedPanel<'_>,
+    rasters: &mut Rasters,
+) -> Result<(), PlotError> {
+    let Some(map) = &p.panel.heatmap else {
+        return Ok(());
+    };
+    let area = chart.plotting_area().strip_coord_spec();
+    let size = area.dim_in_pixel();
+    let rgb = heat::raster(map, size, (p.rect.x0, p.rect.x1), (p.rect.y0, p.rect.y1));
+    match rasters {
+        Rasters::Draw => {
+            for (i, px) in rgb.chunks_exact(3).enumerate() {
+                if px != [255, 255, 255] {
+                    let (x, y) = ((i as u32 % size.0) as i32, (i as u32 / size.0) as i32);
+                    area.draw_pixel((x, y), &RGBColor(px[0], px[1], px[2]))
+                        .map_err(draw_err)?;
+                }
+            }
+        }
+        Rasters::Collect(out) => out.push(Raster {
+            origin: area.get_base_pixel(),
+            size,
+            rgb,
+        }),
+    }
+    Ok(())
 }
 
 /// The legend's layout under `plan`: stacked inside, flowed below.
@@ -212,6 +268,11 @@ fn drawn<DB: DrawingBackend>(chart: &Chart<'_, DB>, p: &PreparedPanel<'_>) -> Dr
                 .extend(pc.windows(2).map(|w| (f(&w[0]), f(&w[1]))));
         }
         d.marks.extend(marks.iter().map(f));
+    }
+    if let Some(map) = &p.panel.heatmap {
+        let ranges = ((p.rect.x0, p.rect.x1), (p.rect.y0, p.rect.y1));
+        d.areas
+            .extend(heat::extent(map, &plot_rect(chart), ranges.0, ranges.1));
     }
     d
 }

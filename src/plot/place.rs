@@ -23,6 +23,8 @@ pub(crate) struct Drawn {
     pub segments: Vec<((f64, f64), (f64, f64))>,
     /// Marker centres.
     pub marks: Vec<(f64, f64)>,
+    /// Filled areas (a colour map): no box may touch one.
+    pub areas: Vec<PxRect>,
 }
 
 /// Fractions (across, down) of the free travel of a box inside the plot
@@ -93,7 +95,8 @@ impl PxRect {
 pub(crate) fn is_free(r: &PxRect, drawn: &Drawn) -> bool {
     let near_line = r.grown(LINE_CLEARANCE).rect();
     let near_mark = r.grown(MARK_CLEARANCE).rect();
-    !drawn.marks.iter().any(|&m| near_mark.contains(m))
+    !drawn.areas.iter().any(|a| a.overlaps(r))
+        && !drawn.marks.iter().any(|&m| near_mark.contains(m))
         && !drawn
             .segments
             .iter()

@@ -32,7 +32,11 @@ pub use links::{claim_anchor, file_links, repo_href, FileLink, LinkBase};
 use crate::ledger::{Claim, FigureMeta, Ledger, Verdict};
 use format::comment_safe;
 use links::sanitize_id;
-use model::{ClaimRow, Link, Page, ProvenanceView};
+use model::{ClaimRow, FindingsPicture, Link, Page, ProvenanceView};
+
+/// The figure the findings section shows: the space-time picture of the wake
+/// that the energy and ejection findings rest on.
+pub const FINDINGS_PICTURE: &str = "spacetime";
 
 const TEMPLATE_NAME: &str = "index.html";
 const TEMPLATE: &str = include_str!("index.html.tera");
@@ -148,9 +152,25 @@ fn build_page<'a>(input: &'a ReportInput) -> Result<Page<'a>, ReportError> {
         summary: summary::summary(input, &index, &sections),
         toc: summary::toc(&sections),
         findings: findings.map(row).collect(),
+        findings_picture: findings_picture(&sections),
         ledger: claims.iter().map(row).collect(),
         provenance: ProvenanceView::of(input),
         sections,
+    })
+}
+
+/// The [`FINDINGS_PICTURE`] figure's first image, if its section has one.
+fn findings_picture(sections: &[sections::Section]) -> Option<FindingsPicture> {
+    let s = sections
+        .iter()
+        .find(|s| s.present && s.id == FINDINGS_PICTURE)?;
+    let img = s.images.first()?;
+    Some(FindingsPicture {
+        anchor: s.anchor.clone(),
+        id: s.id.clone(),
+        title: s.title.clone(),
+        src: img.src.clone(),
+        alt: img.alt.clone(),
     })
 }
 

@@ -25,6 +25,9 @@ pub(super) struct Page<'a> {
     pub summary: Summary,
     pub toc: Vec<TocEntry>,
     pub findings: Vec<ClaimRow>,
+    /// The figure shown in the findings section ([`super::FINDINGS_PICTURE`]),
+    /// when the run made it.
+    pub findings_picture: Option<FindingsPicture>,
     pub sections: Vec<Section>,
     pub ledger: Vec<ClaimRow>,
     pub provenance: ProvenanceView<'a>,
@@ -141,6 +144,16 @@ pub(super) struct FigureClaimRow {
 pub(super) struct Link {
     pub href: String,
     pub label: String,
+}
+
+/// A figure shown beside the findings: its first image and a link to its section.
+#[derive(Serialize)]
+pub(super) struct FindingsPicture {
+    pub anchor: String,
+    pub id: String,
+    pub title: String,
+    pub src: String,
+    pub alt: String,
 }
 
 #[derive(Serialize)]

@@ -546,3 +546,149 @@ fn every_judged_claim_lists_what_its_tolerance_contains() {
         .near(1.0, 0.5, "w");
     assert_eq!((c.verdict, c.tolerance), (Verdict::NotTested, None));
 }
+
+// ---- the space-time field (analysis::field) --------------------------------
+
+mod field_tests {
+    use granchain::analysis::field::{
+        overlap, overlap_grid, snapshot_at, value_and_spread, wake_state,
+    };
+    use granchain::sim::Snapshot;
+
+    fn snap(t: f64, x: Vec<f64>, v: Vec<f64>) -> Snapshot {
+        Snapshot { t, x, v }
+    }
+
+    #[test]
+    fn overlaps_are_read_per_contact_and_zero_beyond_the_snapshot() {
+        let s = snap(1.0, vec![3.0, 1.0, 1.5, 0.0], vec![0.0; 4]);
+        assert_eq!(overlap(&s, 1), 2.0);
+        assert_eq!(overlap(&s, 2), -0.5);
+        assert_eq!(overlap(&s, 3), 1.5);
+        // Contact 4 would join granule 4 to a granule beyond the snapshot.
+        assert_eq!(overlap(&s, 4), 0.0);
+        assert_eq!(overlap(&s, 0), 0.0);
+    }
+
+    #[test]
+    fn a_bin_keeps_the_overlap_of_largest_magnitude_with_its_sign() {
+        // Overlaps of contacts 1..5: 0.1, -0.3, 0.2, 0.0, 0.05.
+        let a = snap(1.0, vec![1.0, 0.9, 1.2, 1.0, 1.0, 0.95], vec![0.0; 6]);
+        let b = snap(2.0, vec![0.0; 6], vec![0.0; 6]);
+        let g = overlap_grid(&[&a, &b], 5, 2);
+        assert_eq!((g.rows, g.bin), (3, 2));
+        assert_eq!(g.times, vec![1.0, 2.0]);
+        let cols = 2;
+        let close = |x: f64, y: f64| (x - y).abs() < 1e-12;
+        assert!(close(g.values[0], -0.3), "{:?}", g.values);
+        assert!(close(g.values[cols], 0.2));
+        // The last bin holds contact 5 alone.
+        assert!(close(g.values[2 * cols], 0.05));
+        // The second snapshot is at rest everywhere.
+        assert!((0..3).all(|r| g.values[r * cols + 1] == 0.0));
+        // More contacts than the snapshot has: the rest are at rest.
+        let wide = overlap_grid(&[&a], 9, 1);
+        assert_eq!(wide.rows, 9);
+        assert!(wide.values[5..].iter().all(|&d| d == 0.0));
+    }
+
+    /// A chain of 8 granules whose pulse (positive velocities, maximum at
+    /// granule 7) starts at granule 6: contacts 1..4 lie behind it.
+    fn wake_snapshot(t: f64) -> Snapshot {
+        let v = vec![-0.1, -0.05, 0.0, -0.01, -0.02, 0.3, 1.0, 0.2];
+        // Overlaps of contacts 1..7: 0.2 (compressed), -0.1 (open),
+        // 1e-12 (touching), -1e-12 (touching), then the pulse's.
+        let d = [0.2, -0.1, 1e-12, -1e-12, 0.5, 0.7, 0.1];
+        let mut x = vec![0.0; 8];
+        for k in (0..7).rev() {
+            x[k] = x[k + 1] + d[k];
+        }
+        snap(t, x, v)
+    }
+
+    #[test]
+    fn the_wake_is_split_into_open_compressed_and_touching_contacts() {
+        let w = wake_state(&wake_snapshot(3.0), 2.0, 1e-9).unwrap();
+        assert_eq!((w.contacts, w.open, w.compressed), (4, 1, 1));
+        assert_eq!(w.open_fraction(), 0.25);
+        assert_eq!(w.compressed_fraction(), 0.25);
+        // Energy behind: kinetic of granules 1..5 plus d^2/2 of contacts 1..4.
+        let kin: f64 = [0.1f64, 0.05, 0.0, 0.01, 0.02]
+            .iter()
+            .map(|v| 0.5 * v * v)
+            .sum();
+        let pot = 0.5 * 0.2f64.powi(2) + 0.5 * 1e-24;
+        let total_kin: f64 = wake_snapshot(3.0).v.iter().map(|v| 0.5 * v * v).sum();
+        let total_pot: f64 = [0.2f64, 1e-12, 0.5, 0.7, 0.1]
+            .iter()
+            .map(|d| 0.5 * d * d)
+            .sum();
+        let share = (kin + pot) / (total_kin + total_pot);
+        assert!(
+            (w.energy_share - share).abs() < 1e-12,
+            "{} vs {share}",
+            w.energy_share
+        );
+        // A zero tolerance counts the round-off overlaps by their sign.
+        let raw = wake_state(&wake_snapshot(3.0), 2.0, 0.0).unwrap();
+        assert_eq!((raw.open, raw.compressed), (2, 2));
+    }
+
+    #[test]
+    fn a_pulse_at_the_struck_end_leaves_no_wake() {
+        let s = snap(1.0, vec![0.5, 0.0, 0.0], vec![1.0, 0.2, 0.0]);
+        assert_eq!(wake_state(&s, 2.0, 1e-9), None);
+        assert_eq!(wake_state(&snap(0.0, vec![], vec![]), 2.0, 1e-9), None);
+    }
+
+    #[test]
+    fn the_value_at_a_time_comes_with_its_spread_over_the_window() {
+        let snaps: Vec<Snapshot> = (1..=5)
+            .map(|i| snap(i as f64, vec![i as f64], vec![0.0]))
+            .collect();
+        let refs: Vec<&Snapshot> = snaps.iter().collect();
+        assert_eq!(snapshot_at(&refs, 3.004, 0.01).map(|s| s.t), Some(3.0));
+        assert_eq!(snapshot_at(&refs, 3.5, 0.01), None);
+        let f = |s: &Snapshot| Some(s.x[0] * s.x[0]);
+        // At t = 3: 9; within +-1: 4 and 16, so the spread is 7.
+        assert_eq!(
+            value_and_spread(&refs, (3.0, 0.01, 1.0), f),
+            Some((9.0, 7.0))
+        );
+        // At the last snapshot the window holds only the one before.
+        assert_eq!(
+            value_and_spread(&refs, (5.0, 0.01, 1.0), f),
+            Some((25.0, 9.0))
+        );
+        assert_eq!(value_and_spread(&refs, (6.0, 0.01, 1.0), f), None);
+        assert_eq!(
+            value_and_spread(&refs, (3.0, 0.01, 1.0), |_| None::<f64>),
+            None
+        );
+    }
+}
+
+/// The collapse times are looked for only while the split identifies the
+/// pulse (`pulse::identified`): a crossing that happens only after the
+/// split's maximum jumped into the wake is not one.
+#[test]
+fn a_crossing_after_the_pulse_is_lost_is_not_seen() {
+    use granchain::analysis::pulse::identified;
+    let mut s: Vec<Sample> = (0..6)
+        .map(|i| sample(i as f64, 1.0 - 0.1 * i as f64, 0.1 * i as f64))
+        .collect();
+    for (i, x) in s.iter_mut().enumerate() {
+        x.k_max = 10 * (i + 1);
+        x.width = 2.0;
+    }
+    // At t = 5 the maximum jumps back into the wake, where the "pulse" is small.
+    s[5].k_max = 3;
+    s[5].pulse_energy = 0.1;
+    s[5].back_energy = 0.9;
+    assert!(energy::t_backscatter_exceeds_pulse(&s, 1.0).is_some());
+    assert_eq!(identified(&s).len(), 5);
+    assert_eq!(
+        energy::t_backscatter_exceeds_pulse(identified(&s), 1.0),
+        None
+    );
+}

@@ -111,6 +111,7 @@ stage_tests! {
     fig08_end_to_end => "fig08",
     fig09_end_to_end => "fig09",
     fig10_end_to_end => "fig10",
+    spacetime_end_to_end => "spacetime",
     theory_end_to_end => "theory",
 }
 

@@ -333,3 +333,11 @@ fn check_command_gates_residuals_and_linked_files() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_rule_describes_the_tolerance_the_gate_uses() {
+    let rule = granchain::gate::RULE;
+    assert!(rule.contains("tolerance_parts"), "{rule}");
+    assert!(rule.contains("fit-window sensitivity"), "{rule}");
+    assert!(!rule.contains("fit error"), "{rule}");
+}

@@ -136,6 +136,8 @@ fn the_crest_offset_is_measured_from_where_eq_xiprime_puts_the_crest() {
 struct Ink {
     segments: Vec<((f64, f64), (f64, f64))>,
     marks: Vec<(f64, f64)>,
+    /// The rectangle a colour map fills (clipped to the plot area).
+    filled: Option<PxRect>,
 }
 
 fn ink(panel: &Panel, at: &PanelLayout) -> Ink {
@@ -158,9 +160,21 @@ fn ink(panel: &Panel, at: &PanelLayout) -> Ink {
     let inside = |q: &(f64, f64)| {
         q.0 >= p.left - 0.5 && q.0 <= p.right + 0.5 && q.1 >= p.top - 0.5 && q.1 <= p.bottom + 0.5
     };
+    let filled = panel.heatmap.as_ref().and_then(|m| {
+        let a = px(&(m.x_range.0, m.y_range.1))?;
+        let b = px(&(m.x_range.1, m.y_range.0))?;
+        let r = PxRect {
+            left: a.0.max(p.left),
+            top: a.1.max(p.top),
+            right: b.0.min(p.right),
+            bottom: b.1.min(p.bottom),
+        };
+        (r.left < r.right && r.top < r.bottom).then_some(r)
+    });
     let mut out = Ink {
         segments: vec![],
         marks: vec![],
+        filled,
     };
     for s in &panel.series {
         let pts: Vec<Option<(f64, f64)>> = s.points.iter().map(px).collect();
@@ -201,7 +215,8 @@ fn crosses((a, b): ((f64, f64), (f64, f64)), r: &PxRect) -> bool {
     t0 <= t1
 }
 
-/// Every legend and notes box of `fig` lies clear of the data: no marker
+/// Every legend, notes and colour-key box of `fig` lies clear of the data: no
+/// box over a colour map's cells, no marker
 /// (with its 4 px radius) and no segment of a line under it (segments are
 /// tested whole; the renderer clips them to the plot area, and a box inside
 /// the plot area sees only the clipped part); boxes inside the plot area
@@ -228,6 +243,13 @@ pub fn assert_text_clear_of_data(name: &str, fig: &Figure) {
                 "{here}: {:?} box {r:?} covers the marker at {m:?}",
                 b.kind
             );
+            if let Some(f) = ink.filled {
+                assert!(
+                    !r.overlaps(&f),
+                    "{here}: {:?} box {r:?} lies over the colour map {f:?}",
+                    b.kind
+                );
+            }
             if b.inside {
                 assert!(
                     r.left >= at.plot.left && r.right <= at.plot.right,

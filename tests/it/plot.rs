@@ -537,3 +537,162 @@ fn text_goes_below_a_plot_its_data_fill() {
     assert!(at.plot.bottom < legend_only.plot.bottom);
     crate::pictures::assert_text_clear_of_data("full", &full(true));
 }
+
+// ---- colour maps -----------------------------------------------------------
+
+use granchain::plot::{Heatmap, SymLog};
+
+const SCALE: SymLog = SymLog {
+    linthresh: 1e-6,
+    vmax: 1.0,
+};
+
+/// A 2x2 map over [0, 2] x [0, 2]: +1 bottom left, -1 bottom right, 1e-3
+/// top left, 0 (within the threshold) top right.
+fn quadrants() -> Heatmap {
+    Heatmap {
+        x_range: (0.0, 2.0),
+        y_range: (0.0, 2.0),
+        cols: 2,
+        rows: 2,
+        values: vec![1.0, -1.0, 1e-3, 0.0],
+        scale: SCALE,
+        label: "d".into(),
+    }
+}
+
+#[test]
+fn symlog_positions_are_log_linear_beyond_the_threshold() {
+    assert_eq!(SCALE.position(0.0), Some(0.0));
+    assert_eq!(SCALE.position(-1e-6), Some(0.0));
+    assert_eq!(SCALE.position(f64::NAN), None);
+    // Six decades from the threshold to vmax: 1e-3 is half way.
+    assert!((SCALE.position(1e-3).unwrap() - 0.5).abs() < 1e-12);
+    assert!((SCALE.position(-1e-3).unwrap() + 0.5).abs() < 1e-12);
+    // Saturated beyond vmax.
+    assert_eq!(SCALE.position(20.0), Some(1.0));
+    assert_eq!(SCALE.position(-20.0), Some(-1.0));
+    assert_eq!(SCALE.color(0.0), (255, 255, 255));
+    let (r, _, b) = SCALE.color(0.5);
+    assert!(r > b, "positive is red");
+    let (r, _, b) = SCALE.color(-0.5);
+    assert!(b > r, "negative is blue");
+    assert!(!SymLog {
+        linthresh: 1.0,
+        vmax: 1.0
+    }
+    .is_valid());
+}
+
+#[test]
+fn a_cell_is_found_under_a_data_point() {
+    let m = quadrants();
+    assert_eq!(m.at(0.5, 0.5), Some(1.0));
+    assert_eq!(m.at(1.5, 0.5), Some(-1.0));
+    assert_eq!(m.at(0.5, 1.5), Some(1e-3));
+    assert_eq!(m.at(1.5, 1.5), Some(0.0));
+    assert_eq!(m.at(2.5, 0.5), None);
+    assert_eq!(m.at(-0.1, 0.5), None);
+}
+
+fn map_figure() -> Figure {
+    let panel = Panel::new("map", "t", "k")
+        .with_heatmap(quadrants())
+        .with_series(Series::new(
+            "mark",
+            vec![(1.0, 0.0), (1.0, 2.0)],
+            Style::Dashed,
+            6,
+        ))
+        .with_note("a note");
+    Figure::single(panel)
+}
+
+#[test]
+fn the_png_shows_each_cell_in_its_colour() {
+    let fig = map_figure();
+    let img = decode(&render_png(&fig).unwrap());
+    let at = &layout(&fig).unwrap()[0];
+    let (p, (x0, x1), (y0, y1)) = (at.plot, at.x_range, at.y_range);
+    let px = |x: f64, y: f64| {
+        let fx = (x - x0) / (x1 - x0);
+        let fy = (y - y0) / (y1 - y0);
+        let (u, v) = (
+            p.left + fx * (p.right - p.left),
+            p.bottom - fy * (p.bottom - p.top),
+        );
+        img.get_pixel(u.round() as u32, v.round() as u32).0
+    };
+    let rgb = |c: (u8, u8, u8)| [c.0, c.1, c.2];
+    assert_eq!(px(0.5, 0.5), rgb(SCALE.color(1.0)));
+    assert_eq!(px(1.5, 0.5), rgb(SCALE.color(-1.0)));
+    assert_eq!(px(0.5, 1.5), rgb(SCALE.color(1e-3)));
+    assert_eq!(px(1.5, 1.5), [255, 255, 255]);
+}
+
+#[test]
+fn text_never_goes_over_a_colour_map_and_the_key_sits_beside_it() {
+    let fig = map_figure();
+    let at = &layout(&fig).unwrap()[0];
+    let kinds: Vec<BoxKind> = at.boxes.iter().map(|b| b.kind).collect();
+    assert!(kinds.contains(&BoxKind::Legend), "{kinds:?}");
+    assert!(kinds.contains(&BoxKind::Notes), "{kinds:?}");
+    assert!(kinds.contains(&BoxKind::ColourKey), "{kinds:?}");
+    for b in &at.boxes {
+        assert!(!b.inside, "{b:?} inside a plot area the map fills");
+        assert!(!b.rect.overlaps(&at.plot), "{b:?} overlaps the plot area");
+    }
+    let key = at
+        .boxes
+        .iter()
+        .find(|b| b.kind == BoxKind::ColourKey)
+        .unwrap();
+    assert!(
+        key.rect.left > at.plot.right,
+        "the key is right of the plot area"
+    );
+}
+
+#[test]
+fn the_svg_embeds_the_map_once_under_everything_else() {
+    let svg = render_svg(&map_figure()).unwrap();
+    assert_eq!(svg.matches("<image").count(), 1);
+    let image = svg.find("<image").unwrap();
+    assert!(image < svg.find("<text").unwrap(), "drawn first");
+    assert!(svg[image..].starts_with("<image x="));
+    assert!(svg.contains("href=\"data:image/png;base64,"));
+    // The key's labels are text: one per decade each side, the threshold once.
+    let texts = svg_texts(&svg);
+    assert!(texts.iter().any(|t| t == "d"), "{texts:?}");
+    assert!(texts.iter().any(|t| t.starts_with('±')), "{texts:?}");
+    // Without a map, no image.
+    assert!(!render_svg(&Figure::single(simple_panel()))
+        .unwrap()
+        .contains("<image"));
+}
+
+#[test]
+fn a_colour_map_that_cannot_be_drawn_is_an_error() {
+    let mut m = quadrants();
+    m.values.pop();
+    let e = render_png(&Figure::single(Panel::new("p", "x", "y").with_heatmap(m)));
+    assert!(
+        matches!(&e, Err(PlotError::Layout(s)) if s.contains("needs 4 values")),
+        "{e:?}"
+    );
+    let mut m = quadrants();
+    m.scale.linthresh = 0.0;
+    let e = render_png(&Figure::single(Panel::new("p", "x", "y").with_heatmap(m)));
+    assert!(
+        matches!(&e, Err(PlotError::Layout(s)) if s.contains("linthresh")),
+        "{e:?}"
+    );
+    let log = Panel::new("p", "x", "y")
+        .with_heatmap(quadrants())
+        .with_log_y();
+    let e = render_png(&Figure::single(log));
+    assert!(
+        matches!(&e, Err(PlotError::Layout(s)) if s.contains("linear axes")),
+        "{e:?}"
+    );
+}
