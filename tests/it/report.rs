@@ -480,3 +480,22 @@ fn committed_report_links_existing_sources_and_images() {
         .collect();
     assert!(broken.is_empty(), "links to no file: {broken:#?}");
 }
+
+/// The space-time picture goes into the findings section, linked to its own
+/// section, when the run made it; without it the findings have no picture.
+#[test]
+fn the_findings_show_the_space_time_picture_when_it_exists() {
+    let l = ledger();
+    assert!(!page().contains("findings-picture"));
+    let mut inp = input(&l, false);
+    inp.figures
+        .push(meta(granchain::report::FINDINGS_PICTURE, &[]));
+    let html = render(&inp).unwrap();
+    let findings = block(&html, "findings", "section");
+    let picture = block(findings, "findings-picture", "figure");
+    assert!(
+        picture.contains("src=\"../figures/spacetime.png\""),
+        "{picture}"
+    );
+    assert!(picture.contains("href=\"#spacetime\""), "{picture}");
+}
