@@ -1,13 +1,18 @@
-//! `make bench`: the kernel's cost on the standard problem of
+//! `make bench`: the kernel's cost on the standard problems of
 //! `granchain::sim::bench` (L = 20000, gamma = 0.01, dt = 0.01, 20000 steps,
 //! every granule integrated, one thread, best of 3), printed as
-//! `kernel n=N ns_per_particle_step=X`. Whole-reproduction figures are printed
-//! by `granchain bench-figures` (see the Makefile).
+//! `kernel n=N ns_per_particle_step=X` for the struck chain, whose n = 5/2
+//! contacts are mostly open, and `kernel n=2.5 compressed ns_per_particle_step=X`
+//! for the precompressed chain, whose every block takes square roots, as
+//! behind a sphere pulse. Whole-reproduction figures are printed by
+//! `granchain bench-figures` (see the Makefile).
 
-use granchain::sim::bench::bare_kernel_ns;
+use granchain::sim::bench::{bare_kernel_ns, kernel_ns, Problem};
 
 fn main() {
     for n in [2.0, 2.5] {
         println!("kernel n={n} ns_per_particle_step={:.3}", bare_kernel_ns(n));
     }
+    let compressed = kernel_ns(2.5, Problem::Compressed);
+    println!("kernel n=2.5 compressed ns_per_particle_step={compressed:.3}");
 }

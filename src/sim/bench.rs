@@ -4,6 +4,12 @@
 //! window, no events, no observers), [`STEPS`] steps of [`DT`] at friction
 //! [`GAMMA`], on one thread; the best of [`REPEATS`] runs is taken, since on a
 //! shared machine the minimum is the kernel's own cost.
+//!
+//! Two problems start from that chain ([`Problem`]): the chain at rest, struck
+//! at its first granule, where for n = 5/2 most contacts stay open and whole
+//! blocks skip the square root (the best case), and the same chain
+//! precompressed, every contact closed, as behind a sphere pulse in the figure
+//! runs, where every block takes its square roots.
 
 use std::time::Instant;
 
@@ -18,17 +24,40 @@ pub const STEPS: u64 = 20_000;
 pub const GAMMA: f64 = 0.01;
 pub const DT: f64 = 0.01;
 pub const REPEATS: usize = 3;
+/// The overlap of every contact of the compressed problem at t = 0. Over the
+/// run the release travels some 200 granules in from either free end (the
+/// speed of sound there is below 1 granule per unit time), so the rest of the
+/// chain stays closed.
+pub const PRECOMPRESSION: f64 = 0.01;
+
+/// The kernel's standard problems.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Problem {
+    /// The chain at rest, struck at granule 1 (velocity 1).
+    Struck,
+    /// The chain struck likewise, with every contact closed by
+    /// [`PRECOMPRESSION`] at t = 0.
+    Compressed,
+}
 
 /// Wall nanoseconds per particle-step of the kernel for the Hertz law of
-/// exponent `n` on the standard problem (best of [`REPEATS`]).
+/// exponent `n` on the struck problem (best of [`REPEATS`]).
 pub fn bare_kernel_ns(n: f64) -> f64 {
+    kernel_ns(n, Problem::Struck)
+}
+
+/// Wall nanoseconds per particle-step of the kernel for the Hertz law of
+/// exponent `n` on `problem` (best of [`REPEATS`]).
+pub fn kernel_ns(n: f64, problem: Problem) -> f64 {
     (0..REPEATS)
-        .map(|_| with_law(ForceLaw::Hertz, n, Bare))
+        .map(|_| with_law(ForceLaw::Hertz, n, Bare { problem }))
         .fold(f64::INFINITY, f64::min)
 }
 
-/// One timed run of the standard problem.
-struct Bare;
+/// One timed run of a standard problem.
+struct Bare {
+    problem: Problem,
+}
 
 impl WithLaw for Bare {
     type Output = f64;
@@ -36,6 +65,11 @@ impl WithLaw for Bare {
         let c = Coeffs::new(DT, GAMMA);
         let mut x = AlignedBuf::zeros(GRANULES);
         let mut u = AlignedBuf::zeros(GRANULES);
+        if self.problem == Problem::Compressed {
+            for (k, xk) in x.as_mut_slice().iter_mut().enumerate() {
+                *xk = -PRECOMPRESSION * k as f64;
+            }
+        }
         u.as_mut_slice()[0] = 1.0 / c.q;
         let mut win = Window::new(x.as_mut_slice(), u.as_mut_slice(), GRANULES - 1);
         let mut rec = Recorder::default();

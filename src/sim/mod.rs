@@ -19,6 +19,7 @@ pub mod observe;
 mod scheme;
 mod simd;
 pub mod spec;
+mod sqrt;
 mod step;
 #[cfg(test)]
 mod tests;
