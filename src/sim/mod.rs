@@ -19,7 +19,6 @@ pub mod observe;
 mod scheme;
 mod simd;
 pub mod spec;
-mod sqrt;
 mod step;
 #[cfg(test)]
 mod tests;

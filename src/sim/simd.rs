@@ -15,43 +15,27 @@ use super::events::{
 use super::ftz::SQUARE_NORMAL;
 use super::law::{Law, LawKind};
 use super::scheme::{behind_front, scalar_tail, Carry, StepContext, Window, B, SQUARE_FRONT};
-use super::sqrt;
 
 #[inline(always)]
 unsafe fn force<L: Law>(d: __m512d) -> __m512d {
     let zero = _mm512_setzero_pd();
     match L::KIND {
         LawKind::Linear => _mm512_max_pd(d, zero),
-        LawKind::ThreeHalves => three_halves(d),
+        LawKind::ThreeHalves => {
+            let dm = _mm512_max_pd(d, zero);
+            // `vsqrtpd` stays: an exactly rounded rsqrt14 + Newton root (commit
+            // d2844a5) made the bare compressed chain ~20% faster, but the
+            // paper's n = 5/2 runs, which track events, no faster (measured).
+            // Skip the square roots when every contact of the block is open.
+            if _mm512_cmp_pd_mask::<_CMP_GT_OQ>(dm, zero) == 0 {
+                zero
+            } else {
+                _mm512_mul_pd(dm, _mm512_sqrt_pd(dm))
+            }
+        }
         LawKind::Harmonic => d,
         LawKind::Other => unreachable!("no vector kernel for this law"),
     }
-}
-
-/// The n = 5/2 force `d sqrt(d)` for `d > 0`, 0 elsewhere (`law::HertzThreeHalves`).
-/// A block of closed contacts (behind the front, every one in the range of
-/// `sim::sqrt`) takes the correctly rounded square root of `sim::sqrt`; any
-/// other block `vsqrtpd`, or nothing when every contact is open. Both give the
-/// bits of `f64::sqrt`.
-#[inline(always)]
-unsafe fn three_halves(d: __m512d) -> __m512d {
-    if sqrt::in_range(d) == 0xff {
-        return _mm512_mul_pd(d, sqrt::sqrt_in_range(d));
-    }
-    let zero = _mm512_setzero_pd();
-    let dm = _mm512_max_pd(d, zero);
-    if _mm512_cmp_pd_mask::<_CMP_GT_OQ>(dm, zero) == 0 {
-        zero
-    } else {
-        _mm512_mul_pd(dm, _mm512_sqrt_pd(dm))
-    }
-}
-
-/// [`three_halves`] of eight overlaps, for the tests.
-#[cfg(test)]
-#[target_feature(enable = "avx512f,avx512dq")]
-pub(super) unsafe fn three_halves_lanes(d: &[f64; B]) -> [f64; B] {
-    lanes(three_halves(_mm512_loadu_pd(d.as_ptr())))
 }
 
 /// `ftz::square` on eight lanes: `v^2` where it is normal, 0 elsewhere,
