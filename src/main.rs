@@ -191,6 +191,32 @@ fn bar(len: u64, what: &str) -> ProgressBar {
     pb
 }
 
+/// The memory the system can give a new process without swapping
+/// (MemAvailable in /proc/meminfo), if this system says.
+fn memory_available() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// A run estimated at a minute or more says so, and how long, before it starts.
+fn announce_duration(spec: &RunSpec) {
+    let secs = spec.estimated_seconds();
+    if secs < 60.0 {
+        return;
+    }
+    let (value, unit) = if secs >= 3600.0 {
+        (secs / 3600.0, "hours")
+    } else {
+        (secs / 60.0, "minutes")
+    };
+    eprintln!(
+        "note: this run is estimated at about {value:.1} {unit} on one core ({:.1e} particle-steps); Ctrl-C stops it",
+        spec.estimated_particle_steps()
+    );
+}
+
 fn simulate(args: &SimulateArgs) -> Result<()> {
     let spec = load_spec(args)?;
     spec.validate()?;
@@ -201,6 +227,11 @@ fn simulate(args: &SimulateArgs) -> Result<()> {
         );
     }
     store::check_writable(&args.out)?;
+    // Before anything is allocated: a run the machine cannot hold is refused.
+    if let Some(available) = memory_available() {
+        spec.check_memory(available)?;
+    }
+    announce_duration(&spec);
     let pb = bar(spec.steps(), "simulating");
     let progress = |done: u64, _total: u64| pb.set_position(done);
     let trace = sim::simulate_with_progress(&spec, Some(&progress))?;
@@ -538,7 +569,7 @@ fn print_kernel_ratios(cold: &pipeline::RunSummary) {
         if let Some(&(_, ns)) = bare.iter().find(|(m, _)| *m == n) {
             return ns;
         }
-        let ns = bare_kernel_stand_in::bare_kernel_ns(n);
+        let ns = granchain::sim::bench::bare_kernel_ns(n);
         bare.push((n, ns));
         ns
     };
@@ -666,59 +697,6 @@ fn bench_in(root: &Path, quick: bool) -> Result<()> {
         bytes as f64 / 1e6
     );
     Ok(())
-}
-
-// ---- stand-in for granchain::sim::bench::bare_kernel_ns (sim branch) ----
-// The sim engineer's branch adds `granchain::sim::bench::bare_kernel_ns(n: f64)
-// -> f64`. Until it is merged, this copy with the same signature times the
-// bare kernel so that `bench-figures` can print the per-run ratio. At the
-// merge: delete this module and call `granchain::sim::bench::bare_kernel_ns`.
-mod bare_kernel_stand_in {
-    use std::time::Instant;
-
-    use granchain::sim::kernel::{
-        self, Coeffs, HertzGeneral, HertzLinear, HertzQuadratic, HertzThreeHalves, Law,
-    };
-
-    const L: usize = 20_000;
-    const STEPS: u64 = 20_000;
-    const GAMMA: f64 = 0.01;
-    const DT: f64 = 0.01;
-
-    fn once<Lw: Law>(law: Lw) -> f64 {
-        let c = Coeffs::new(DT, GAMMA);
-        let mut xb = kernel::AlignedBuf::zeros(L);
-        let mut ub = kernel::AlignedBuf::zeros(L);
-        let (x, u) = (xb.as_mut_slice(), ub.as_mut_slice());
-        u[0] = 1.0 / c.q;
-        let mut rec = kernel::Recorder::default();
-        let start = Instant::now();
-        let mut s = 0.0;
-        for n in 0..STEPS {
-            s += kernel::step::<Lw, false>(law, &c, x, u, L - 1, n, n as f64 * DT, GAMMA, &mut rec);
-        }
-        std::hint::black_box(s);
-        start.elapsed().as_secs_f64() * 1e9 / (L as f64 * STEPS as f64)
-    }
-
-    fn best<Lw: Law>(law: Lw) -> f64 {
-        (0..3).map(|_| once(law)).fold(f64::INFINITY, f64::min)
-    }
-
-    /// ns per particle-step of `sim::kernel::step` at exponent `n` on the
-    /// standard problem (L = 20000, gamma = 0.01, dt = 0.01, 20000 steps, every
-    /// granule integrated, one thread), best of 3.
-    pub fn bare_kernel_ns(n: f64) -> f64 {
-        if n == 2.0 {
-            best(HertzLinear)
-        } else if n == 2.5 {
-            best(HertzThreeHalves)
-        } else if n == 3.0 {
-            best(HertzQuadratic)
-        } else {
-            best(HertzGeneral { n })
-        }
-    }
 }
 
 fn main() -> ExitCode {

@@ -1,18 +1,20 @@
-//! The hand-vectorised AVX-512 kernel: the same step as `kernel::step_body`,
+//! The hand-vectorised AVX-512 kernel: the step of `kernel::step_portable`,
 //! eight granules per register, for the laws that have a vector form (n = 2,
 //! n = 5/2, harmonic). It computes the same IEEE operations in the same order
 //! as the portable kernel (separate multiplies and adds, never fused), so the
 //! two agree to the last bit; a test checks it. Event detection is vectorised
-//! as masks and only the rare events themselves are handled one by one. The
-//! choice of kernel is made once per step in `kernel::step`.
+//! as masks, and only the rare events themselves leave the vector loop.
 
 #![cfg(target_arch = "x86_64")]
 
 use std::arch::x86_64::*;
 
-use super::kernel::{opening, scalar_tail, vertex, Coeffs, Law, LawKind, Recorder};
-
-const B: usize = 8;
+use super::events::{
+    opening, vertex, Crossing, Dip, Minimum, Opening, Recorder, StepEvents, Tracker,
+};
+use super::ftz::SQUARE_NORMAL;
+use super::law::{Law, LawKind};
+use super::scheme::{behind_front, scalar_tail, Carry, StepContext, Window, B, SQUARE_FRONT};
 
 #[inline(always)]
 unsafe fn force<L: Law>(d: __m512d) -> __m512d {
@@ -33,6 +35,17 @@ unsafe fn force<L: Law>(d: __m512d) -> __m512d {
     }
 }
 
+/// `ftz::square` on eight lanes: `v^2` where it is normal, 0 elsewhere,
+/// without forming a subnormal (the lanes with a small `v` are not multiplied).
+#[inline(always)]
+unsafe fn square(v: __m512d) -> __m512d {
+    let normal = _mm512_test_epi64_mask(
+        _mm512_castpd_si512(v),
+        _mm512_set1_epi64(SQUARE_NORMAL as i64),
+    );
+    _mm512_maskz_mul_pd(normal, v, v)
+}
+
 #[inline(always)]
 fn lanes(v: __m512d) -> [f64; B] {
     let mut out = [0.0; B];
@@ -41,142 +54,269 @@ fn lanes(v: __m512d) -> [f64; B] {
     out
 }
 
-/// See `kernel::step`. Caller guarantees AVX-512F/DQ support.
+/// `[a_1, ..., a_7, b_0]`: `a` shifted down one lane, `b`'s first lane last.
+#[inline(always)]
+unsafe fn shift_in(a: __m512d, b: __m512d) -> __m512d {
+    _mm512_castsi512_pd(_mm512_alignr_epi64::<1>(
+        _mm512_castpd_si512(b),
+        _mm512_castpd_si512(a),
+    ))
+}
+
+/// The block after granule `k + B - 1`, zero beyond the chain's end.
+#[inline(always)]
+unsafe fn load_next(p: *const f64, k: usize, len: usize) -> __m512d {
+    let rest = len - (k + B);
+    if rest >= B {
+        _mm512_loadu_pd(p.add(k + B))
+    } else {
+        // Only the lanes inside the chain are read (rest >= 1 since k + B < end < len).
+        _mm512_maskz_loadu_pd(((1u32 << rest) - 1) as __mmask8, p.add(k + B))
+    }
+}
+
+/// See `kernel::step_portable`. Caller guarantees AVX-512F/DQ support.
 #[target_feature(enable = "avx512f,avx512dq")]
-#[allow(clippy::too_many_arguments)]
-pub(super) unsafe fn step_avx512<L: Law, const EVENTS: bool>(
+pub unsafe fn step_avx512<L: Law, const EVENTS: bool>(
     law: L,
-    c: &Coeffs,
-    x: &mut [f64],
-    u: &mut [f64],
-    end: usize,
-    step_index: u64,
-    t_n: f64,
-    gamma: f64,
+    ctx: &StepContext,
+    win: &mut Window,
     rec: &mut Recorder,
 ) -> f64 {
-    let len = x.len();
-    assert!(u.len() == len && end < len, "kernel: window out of range");
-    if EVENTS {
-        assert!(
-            rec.prev.len() == len && rec.seek_peak.len() * 8 >= len,
-            "kernel: recorder sized for another chain"
-        );
-    }
-    let (h, hh, q2) = (c.h, c.half_h, c.q2);
-    let (vh, vhh, vq2) = (_mm512_set1_pd(h), _mm512_set1_pd(hh), _mm512_set1_pd(q2));
-    let xp = x.as_mut_ptr();
-    let up = u.as_mut_ptr();
-    let mut acc = _mm512_setzero_pd();
-    let mut g_prev = _mm512_setzero_pd();
-    let mut k = 0usize;
-    // SAFETY (all pointer accesses below): k + B <= end < len, so indices
-    // k..=k+B are inside x and u (and inside the recorder's arrays, sized len).
-    // Each block's positions are loaded once: x_{k+1..k+8} is this block's
-    // x_{k..k+7} shifted by one lane with the next block's first lane, which
-    // avoids a second, cache-line-splitting load.
-    let (mut x0, mut u0) = if k + B <= end {
-        (_mm512_loadu_pd(xp), _mm512_loadu_pd(up))
-    } else {
-        (_mm512_setzero_pd(), _mm512_setzero_pd())
+    win.check();
+    let end = win.end;
+    let mut ev = rec.for_step(ctx.index, win.x.len());
+    let c = &ctx.coeffs;
+    let run = Run {
+        ctx,
+        vh: _mm512_set1_pd(c.h),
+        vhh: _mm512_set1_pd(c.half_h),
+        vq2: _mm512_set1_pd(c.q2),
+        xp: win.x.as_mut_ptr(),
+        up: win.u.as_mut_ptr(),
+        len: win.x.len(),
     };
-    while k + B <= end {
-        let rest = len - (k + B);
-        let x_next = if rest >= B {
-            _mm512_loadu_pd(xp.add(k + B))
-        } else {
-            // Only the lanes inside the chain are read (rest >= 1 since k + B <= end < len).
-            _mm512_maskz_loadu_pd(((1u32 << rest) - 1) as __mmask8, xp.add(k + B))
-        };
-        // The velocities likewise (still the old ones: only k..k+7 are stored).
-        let u_next = if rest >= B {
-            _mm512_loadu_pd(up.add(k + B))
-        } else {
-            _mm512_maskz_loadu_pd(((1u32 << rest) - 1) as __mmask8, up.add(k + B))
-        };
-        let x1 = _mm512_castsi512_pd(_mm512_alignr_epi64::<1>(
-            _mm512_castpd_si512(x_next),
-            _mm512_castpd_si512(x0),
-        ));
-        let d = _mm512_sub_pd(x0, x1);
-        let g = force::<L>(d);
-        // [g_{k-1}, g_k, ..., g_{k+6}]: the last lane of the previous block
-        // followed by the first seven of this one.
-        let gp = _mm512_castsi512_pd(_mm512_alignr_epi64::<7>(
-            _mm512_castpd_si512(g),
-            _mm512_castpd_si512(g_prev),
-        ));
-        let a = _mm512_sub_pd(gp, g);
-        let ha = _mm512_mul_pd(vhh, a);
-        let w = _mm512_add_pd(u0, ha);
-        if EVENTS {
-            let u1 = _mm512_castsi512_pd(_mm512_alignr_epi64::<1>(
-                _mm512_castpd_si512(u_next),
-                _mm512_castpd_si512(u0),
-            ));
-            let d_prev = _mm512_sub_pd(d, _mm512_mul_pd(vh, _mm512_sub_pd(u0, u1)));
-            let opened = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d_prev, _mm512_setzero_pd())
-                & _mm512_cmp_pd_mask::<_CMP_LE_OQ>(d, _mm512_setzero_pd());
-            if opened != 0 {
-                let (dl, dpl, wl, al) = (lanes(d), lanes(d_prev), lanes(w), lanes(a));
-                for j in 0..B {
-                    if opened & (1 << j) != 0 {
-                        rec.openings.push(opening(
-                            k + j,
-                            dpl[j],
-                            dl[j],
-                            wl[j],
-                            al[j],
-                            c,
-                            step_index,
-                            t_n,
-                            gamma,
-                        ));
-                    }
-                }
-            }
-            let b = k >> 3;
-            let (sp, sm) = (rec.seek_peak[b], rec.seek_min[b]);
-            // Blocks whose granules all found their minimum need no tracking
-            // (most of the wake behind the pulse).
-            if rec.minima_on && sp | sm != 0 {
-                let pp = rec.prev.as_mut_ptr();
-                let pp2 = rec.prev2.as_mut_ptr();
-                let p1 = _mm512_loadu_pd(pp.add(k));
-                let p2 = _mm512_loadu_pd(pp2.add(k));
-                let dec = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(w, p1);
-                let inc = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(w, p1);
-                let to_min = sp & dec;
-                let done = sm & inc;
-                rec.seek_peak[b] = sp & !to_min;
-                rec.seek_min[b] = (sm | to_min) & !done;
-                if done != 0 {
-                    let (l1, l2, wl) = (lanes(p1), lanes(p2), lanes(w));
-                    for j in 0..B {
-                        if done & (1 << j) != 0 {
-                            rec.minima.push(vertex(k + j, l2[j], l1[j], wl[j], c, t_n));
-                        }
-                    }
-                }
-                _mm512_storeu_pd(pp2.add(k), p1);
-                _mm512_storeu_pd(pp.add(k), w);
-            }
+    // SAFETY (all pointer accesses in the blocks): behind_front(k, end) gives
+    // k + B < end < len, so indices k..=k+B are inside x and u (and inside the
+    // recorder's arrays, sized len). Each block's positions are loaded once:
+    // x_{k+1..k+8} is this block's x_{k..k+7} shifted by one lane with the next
+    // block's first lane, which avoids a second, cache-line-splitting load.
+    let mut st = if behind_front(0, end) {
+        Lanes::first(_mm512_loadu_pd(run.xp), _mm512_loadu_pd(run.up))
+    } else {
+        Lanes::first(_mm512_setzero_pd(), _mm512_setzero_pd())
+    };
+    // Plain squares behind the last SQUARE_FRONT granules, masked ones after.
+    while behind_front(st.k, end) && st.k + SQUARE_FRONT <= end {
+        block::<L, EVENTS, false>(&run, &mut st, &mut ev);
+    }
+    while behind_front(st.k, end) {
+        block::<L, EVENTS, true>(&run, &mut st, &mut ev);
+    }
+    // The front granule by granule, exactly as the portable kernel does.
+    let carry = Carry {
+        k: st.k,
+        g_prev: lanes(st.g_prev)[B - 1],
+    };
+    scalar_tail::<L, EVENTS>(law, ctx, win, (carry, lanes(st.acc)), &mut ev)
+}
+
+/// What a step's blocks share.
+struct Run<'a> {
+    ctx: &'a StepContext,
+    vh: __m512d,
+    vhh: __m512d,
+    vq2: __m512d,
+    xp: *mut f64,
+    up: *mut f64,
+    len: usize,
+}
+
+/// What passes from one block to the next: the next block's start and its
+/// positions and velocities (already loaded), the last block's forces, and the
+/// lanes of `sum w^2`.
+struct Lanes {
+    k: usize,
+    x0: __m512d,
+    u0: __m512d,
+    g_prev: __m512d,
+    acc: __m512d,
+}
+
+impl Lanes {
+    #[inline(always)]
+    unsafe fn first(x0: __m512d, u0: __m512d) -> Self {
+        Lanes {
+            k: 0,
+            x0,
+            u0,
+            g_prev: _mm512_setzero_pd(),
+            acc: _mm512_setzero_pd(),
         }
-        acc = _mm512_add_pd(acc, _mm512_mul_pd(w, w));
-        let un = _mm512_add_pd(_mm512_mul_pd(vq2, w), ha);
-        _mm512_storeu_pd(up.add(k), un);
-        _mm512_storeu_pd(xp.add(k), _mm512_add_pd(x0, _mm512_mul_pd(vh, un)));
-        g_prev = g;
-        x0 = x_next;
-        u0 = u_next;
-        k += B;
     }
-    // The remaining granules one by one, exactly as the portable kernel does.
-    let g_last = lanes(g_prev)[B - 1];
-    let tail = scalar_tail::<L, EVENTS>(law, c, x, u, k, end, g_last, step_index, t_n, gamma, rec);
-    let mut s = 0.0;
-    for lane in lanes(acc) {
-        s += lane;
+}
+
+/// One block of eight granules; with `MASKED`, `w^2` only where it is normal.
+#[inline(always)]
+unsafe fn block<L: Law, const EVENTS: bool, const MASKED: bool>(
+    run: &Run,
+    st: &mut Lanes,
+    ev: &mut StepEvents,
+) {
+    let Lanes { k, x0, u0, .. } = *st;
+    let x_next = load_next(run.xp, k, run.len);
+    // The velocities likewise (still the old ones: only k..k+7 are stored).
+    let u_next = load_next(run.up, k, run.len);
+    let d = _mm512_sub_pd(x0, shift_in(x0, x_next));
+    let g = force::<L>(d);
+    // [g_{k-1}, g_k, ..., g_{k+6}]: the last lane of the previous block
+    // followed by the first seven of this one.
+    let gp = _mm512_castsi512_pd(_mm512_alignr_epi64::<7>(
+        _mm512_castpd_si512(g),
+        _mm512_castpd_si512(st.g_prev),
+    ));
+    let a = _mm512_sub_pd(gp, g);
+    let ha = _mm512_mul_pd(run.vhh, a);
+    let w = _mm512_add_pd(u0, ha);
+    if EVENTS {
+        let block = Block {
+            k,
+            d,
+            u0,
+            // Loaded rather than shuffled: the shuffle port is the kernel's
+            // bottleneck, the load ports are not.
+            u1: _mm512_loadu_pd(run.up.add(k + 1)),
+            w,
+            a,
+        };
+        block_openings(&block, run.vh, run.ctx, ev.openings);
+        if let Some(t) = ev.tracker.as_mut() {
+            block_minima(&block, run.ctx, t);
+        }
     }
-    s + tail
+    let ww = if MASKED {
+        square(w)
+    } else {
+        _mm512_mul_pd(w, w)
+    };
+    st.acc = _mm512_add_pd(st.acc, ww);
+    let un = _mm512_add_pd(_mm512_mul_pd(run.vq2, w), ha);
+    _mm512_storeu_pd(run.up.add(k), un);
+    _mm512_storeu_pd(run.xp.add(k), _mm512_add_pd(x0, _mm512_mul_pd(run.vh, un)));
+    *st = Lanes {
+        k: k + B,
+        x0: x_next,
+        u0: u_next,
+        g_prev: g,
+        acc: st.acc,
+    };
+}
+
+/// One block's values that event detection reads, granules `k..k+8`.
+#[derive(Clone, Copy)]
+struct Block {
+    k: usize,
+    /// Overlaps at t_n.
+    d: __m512d,
+    /// Half-step velocities of the block, and shifted by one granule.
+    u0: __m512d,
+    u1: __m512d,
+    w: __m512d,
+    a: __m512d,
+}
+
+/// Contact openings in the block: the overlap at t_{n-1}, from the drift that
+/// led to x_n, `d_prev = d - h (u_k - u_{k+1})`, was positive and the one at t_n,
+/// `d`, is not. With gradual underflow `d - r > 0` exactly when `d > r`, so the
+/// test compares `d` with `h (u_k - u_{k+1})`, and `d_prev` itself is formed
+/// only for an opening.
+#[inline(always)]
+unsafe fn block_openings(b: &Block, vh: __m512d, ctx: &StepContext, out: &mut Vec<Opening>) {
+    let drift = _mm512_mul_pd(vh, _mm512_sub_pd(b.u0, b.u1));
+    let opened = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(b.d, drift)
+        & _mm512_cmp_pd_mask::<_CMP_LE_OQ>(b.d, _mm512_setzero_pd());
+    if opened != 0 {
+        push_openings(opened, *b, _mm512_sub_pd(b.d, drift), ctx, out);
+    }
+}
+
+/// The rare path: the block's openings one by one (the block is passed by
+/// value, so the hot loop keeps it in registers).
+#[cold]
+#[inline(never)]
+#[target_feature(enable = "avx512f,avx512dq")]
+unsafe fn push_openings(
+    opened: __mmask8,
+    b: Block,
+    d_prev: __m512d,
+    ctx: &StepContext,
+    out: &mut Vec<Opening>,
+) {
+    let (dl, dpl, wl, al) = (lanes(b.d), lanes(d_prev), lanes(b.w), lanes(b.a));
+    let mut bits = opened;
+    while bits != 0 {
+        let j = bits.trailing_zeros() as usize;
+        bits &= bits - 1;
+        let cross = Crossing {
+            d_prev: dpl[j],
+            d: dl[j],
+            w: wl[j],
+            a: al[j],
+        };
+        out.push(opening(b.k + j, cross, ctx));
+    }
+}
+
+/// Velocity-minimum tracking of the block (see `events::Tracker::track`, the
+/// same rule one granule at a time).
+#[inline(always)]
+unsafe fn block_minima(b: &Block, ctx: &StepContext, t: &mut Tracker) {
+    let blk = b.k >> 3;
+    // SAFETY: the recorder holds a bit per granule, and k + B <= len.
+    let (sp, sm) = (
+        *t.seek_peak.get_unchecked(blk),
+        *t.seek_min.get_unchecked(blk),
+    );
+    // Blocks whose granules all found their minimum need no tracking (most of
+    // the wake behind the pulse).
+    if sp | sm == 0 {
+        return;
+    }
+    let w1 = _mm512_loadu_pd(t.last.as_ptr().add(b.k));
+    let dec = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(b.w, w1);
+    let inc = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(b.w, w1);
+    let to_min = sp & dec;
+    let done = sm & inc;
+    *t.seek_peak.get_unchecked_mut(blk) = sp & !to_min;
+    *t.seek_min.get_unchecked_mut(blk) = (sm | to_min) & !done;
+    let older = t.older.as_mut_ptr().add(b.k);
+    if done != 0 {
+        let w2 = _mm512_loadu_pd(older);
+        push_minima(done, *b, [w1, w2], ctx, t.minima);
+    }
+    _mm512_storeu_pd(older, b.w);
+}
+
+#[cold]
+#[inline(never)]
+#[target_feature(enable = "avx512f,avx512dq")]
+unsafe fn push_minima(
+    done: u8,
+    b: Block,
+    [w1, w2]: [__m512d; 2],
+    ctx: &StepContext,
+    out: &mut Vec<Minimum>,
+) {
+    let (l1, l2, l0) = (lanes(w1), lanes(w2), lanes(b.w));
+    let mut bits = done;
+    while bits != 0 {
+        let j = bits.trailing_zeros() as usize;
+        bits &= bits - 1;
+        let dip = Dip {
+            w2: l2[j],
+            w1: l1[j],
+            w0: l0[j],
+        };
+        out.push(vertex(b.k + j, dip, ctx));
+    }
 }
