@@ -627,11 +627,8 @@ pub fn encode_trace(trace: &Trace, source_hash: &str) -> Result<Vec<u8>, String>
     Ok(buf)
 }
 
-/// The values of the one list in a column, none missing.
-fn list_values<T: PolarsNumericType>(
-    col: &polars::prelude::Column,
-    get: impl Fn(&Series) -> PolarsResult<&ChunkedArray<T>>,
-) -> Result<Vec<T::Native>, String> {
+/// The one list in a column, as one contiguous array with no value missing.
+fn list_inner(col: &polars::prelude::Column) -> Result<Series, String> {
     let name = col.name();
     let list = col
         .list()
@@ -642,15 +639,14 @@ fn list_values<T: PolarsNumericType>(
     let inner = list
         .get_as_series(0)
         .ok_or_else(|| format!("column {name} is empty"))?;
-    let ca = get(&inner).map_err(|_| format!("column {name} holds {}", inner.dtype()))?;
-    if ca.null_count() != 0 {
+    if inner.null_count() != 0 {
         return Err(format!("column {name} has missing values"));
     }
-    let mut out = Vec::with_capacity(ca.len());
-    for arr in ca.downcast_iter() {
-        out.extend_from_slice(arr.values());
-    }
-    Ok(out)
+    Ok(if inner.n_chunks() == 1 {
+        inner
+    } else {
+        inner.rechunk()
+    })
 }
 
 /// Read a cache file back; any mismatch (truncation, a flipped bit, another
@@ -679,57 +675,65 @@ pub fn decode_trace(bytes: &[u8]) -> Result<Trace, String> {
     let df = reader
         .finish()
         .map_err(|e| format!("unreadable columns: {e}"))?;
-    let mut cols: Vec<(&str, Values)> = Vec::with_capacity(df.width());
+    let mut cols = Vec::with_capacity(df.width());
     for col in df.columns() {
-        let values = match col.dtype() {
-            DataType::List(inner) if **inner == DataType::Float64 => {
-                Values::F64(list_values(col, |s| s.f64())?)
-            }
-            DataType::List(inner) if **inner == DataType::UInt64 => {
-                Values::U64(list_values(col, |s| s.u64())?)
+        match col.dtype() {
+            DataType::List(inner) if matches!(**inner, DataType::Float64 | DataType::UInt64) => {
+                cols.push((col.name().to_string(), list_inner(col)?));
             }
             other => return Err(format!("column {} has type {other}", col.name())),
-        };
-        cols.push((col.name().as_str(), values));
+        }
     }
-    let mut table = Columns(cols);
+    let table = Columns {
+        cols,
+        used: std::cell::Cell::new(0),
+    };
     let trace = Trace {
         spec,
-        samples: samples_from(&mut table)?,
-        snapshots: snapshots_from(&mut table)?,
-        openings: openings_from(&mut table)?,
-        minima: minima_from(&mut table)?,
+        samples: samples_from(&table)?,
+        snapshots: snapshots_from(&table)?,
+        openings: openings_from(&table)?,
+        minima: minima_from(&table)?,
         stats,
     };
-    if let Some((name, _)) = table.0.first() {
-        return Err(format!("unexpected column {name}"));
+    if table.used.get() != table.cols.len() {
+        return Err(format!(
+            "{} unexpected or repeated columns",
+            table.cols.len().abs_diff(table.used.get())
+        ));
     }
     Ok(trace)
 }
 
-/// Decoded columns, taken out one by one as the records are rebuilt.
-struct Columns<'a>(Vec<(&'a str, Values)>);
+/// Decoded columns, each an array borrowed by the records being rebuilt
+/// (no copy besides the records themselves); `used` counts the look-ups, so
+/// that a column no record reads is noticed.
+struct Columns {
+    cols: Vec<(String, Series)>,
+    used: std::cell::Cell<usize>,
+}
 
-impl Columns<'_> {
-    fn take(&mut self, name: &str) -> Result<Values, String> {
-        let i = self
-            .0
+impl Columns {
+    fn get(&self, name: &str) -> Result<&Series, String> {
+        let (_, s) = self
+            .cols
             .iter()
-            .position(|(n, _)| *n == name)
+            .find(|(n, _)| n == name)
             .ok_or_else(|| format!("column {name} is missing"))?;
-        Ok(self.0.remove(i).1)
+        self.used.set(self.used.get() + 1);
+        Ok(s)
     }
-    fn f(&mut self, name: &str) -> Result<Vec<f64>, String> {
-        match self.take(name)? {
-            Values::F64(v) => Ok(v),
-            Values::U64(_) => Err(format!("column {name} is not Float64")),
-        }
+    fn f(&self, name: &str) -> Result<&[f64], String> {
+        self.get(name)?
+            .f64()
+            .and_then(|ca| ca.cont_slice())
+            .map_err(|_| format!("column {name} is not Float64"))
     }
-    fn u(&mut self, name: &str) -> Result<Vec<u64>, String> {
-        match self.take(name)? {
-            Values::U64(v) => Ok(v),
-            Values::F64(_) => Err(format!("column {name} is not UInt64")),
-        }
+    fn u(&self, name: &str) -> Result<&[u64], String> {
+        self.get(name)?
+            .u64()
+            .and_then(|ca| ca.cont_slice())
+            .map_err(|_| format!("column {name} is not UInt64"))
     }
 }
 
@@ -741,7 +745,7 @@ fn same_len(lens: &[usize], list: &str) -> Result<usize, String> {
     }
 }
 
-fn samples_from(c: &mut Columns) -> Result<Vec<Sample>, String> {
+fn samples_from(c: &Columns) -> Result<Vec<Sample>, String> {
     let (t, energy, kinetic, potential) = (
         c.f("sample.t")?,
         c.f("sample.energy")?,
@@ -795,7 +799,7 @@ fn samples_from(c: &mut Columns) -> Result<Vec<Sample>, String> {
         .collect())
 }
 
-fn snapshots_from(c: &mut Columns) -> Result<Vec<Snapshot>, String> {
+fn snapshots_from(c: &Columns) -> Result<Vec<Snapshot>, String> {
     let (t, lens, x, v) = (
         c.f("snapshot.t")?,
         c.u("snapshot.len")?,
@@ -809,7 +813,7 @@ fn snapshots_from(c: &mut Columns) -> Result<Vec<Snapshot>, String> {
     }
     let mut at = 0usize;
     Ok(t.iter()
-        .zip(&lens)
+        .zip(lens)
         .map(|(&t, &len)| {
             let r = at..at + len as usize;
             at += len as usize;
@@ -822,7 +826,7 @@ fn snapshots_from(c: &mut Columns) -> Result<Vec<Snapshot>, String> {
         .collect())
 }
 
-fn openings_from(c: &mut Columns) -> Result<Vec<Opening>, String> {
+fn openings_from(c: &Columns) -> Result<Vec<Opening>, String> {
     let (granule, step, t, v) = (
         c.u("opening.granule")?,
         c.u("opening.step")?,
@@ -840,7 +844,7 @@ fn openings_from(c: &mut Columns) -> Result<Vec<Opening>, String> {
         .collect())
 }
 
-fn minima_from(c: &mut Columns) -> Result<Vec<Minimum>, String> {
+fn minima_from(c: &Columns) -> Result<Vec<Minimum>, String> {
     let (granule, t, v) = (
         c.u("minimum.granule")?,
         c.f("minimum.t")?,
