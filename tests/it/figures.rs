@@ -23,6 +23,7 @@ pub fn run_stage(id: &str) -> PathBuf {
         only: vec![id.to_string()],
         mode: Mode::Tiny,
         command: format!("it {id}"),
+        cache: None,
     };
     pipeline::run_figures(&opts, &|_| {}).unwrap_or_else(|e| panic!("{id}: {e}"));
     root
