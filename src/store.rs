@@ -1,10 +1,13 @@
 //! The only module that knows on-disk formats: atomic writes, CSV and Parquet
-//! tables (through polars), JSON records, the run cache and provenance. Figure
-//! logic, physics and plotting are left to others.
+//! tables (through polars), JSON records, the run cache (Arrow IPC through
+//! polars) and provenance. Figure logic, physics and plotting are left to others.
 
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 
 use polars::prelude::*;
 use serde::{de::DeserializeOwned, Serialize};
@@ -12,7 +15,7 @@ use sha2::{Digest, Sha256};
 use thiserror::Error;
 
 use crate::ledger::Provenance;
-use crate::sim::{RunSpec, Trace};
+use crate::sim::{Minimum, Opening, RunSpec, RunStats, Sample, Snapshot, Trace};
 use crate::table::{Column as TColumn, Table};
 
 #[derive(Debug, Error)]
@@ -40,9 +43,42 @@ fn werr(path: &Path, source: std::io::Error) -> StoreError {
     }
 }
 
+/// This machine's name as it appears in temporary file names: letters, digits
+/// and `-` only, so that the name parses back unambiguously.
+fn host_tag() -> &'static str {
+    static HOST: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    HOST.get_or_init(|| {
+        let raw = std::fs::read_to_string("/proc/sys/kernel/hostname")
+            .or_else(|_| std::env::var("HOSTNAME"))
+            .unwrap_or_default();
+        let tag: String = raw
+            .trim()
+            .chars()
+            .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+            .collect();
+        if tag.is_empty() {
+            "host".into()
+        } else {
+            tag
+        }
+    })
+}
+
 /// Write `bytes` to `path` atomically: a temporary file beside it, flushed, then
-/// renamed over it, so a reader (or a killed run) never sees half a file.
+/// renamed over it, so a reader (or a killed run) never sees half a file. The
+/// temporary name `.<name>.<host>.<pid>.<n>.tmp` is created exclusively, so
+/// threads and processes (on several machines of a shared filesystem) writing
+/// the same file at once never share one; the last rename wins, and every
+/// writer of a cache file writes the same bytes.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
+    write_atomic_with(path, bytes, true)
+}
+
+/// [`write_atomic`], flushing the file to the disk before the rename only if
+/// `sync`: a cache file needs no flush, since a file damaged by a crash fails
+/// its checksum and is simulated again.
+fn write_atomic_with(path: &Path, bytes: &[u8], sync: bool) -> Result<(), StoreError> {
+    static SEQ: AtomicU64 = AtomicU64::new(0);
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| werr(path, e))?;
     }
@@ -50,11 +86,29 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
         .file_name()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let (tmp, mut f) = loop {
+        let n = SEQ.fetch_add(1, Ordering::Relaxed);
+        let tmp = path.with_file_name(format!(
+            ".{name}.{}.{}.{n}.tmp",
+            host_tag(),
+            std::process::id()
+        ));
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+        {
+            Ok(f) => break (tmp, f),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(werr(path, e)),
+        }
+    };
     let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
-        f.sync_all()?;
+        if sync {
+            f.sync_all()?;
+        }
+        drop(f);
         std::fs::rename(&tmp, path)
     })();
     if let Err(e) = result {
@@ -64,17 +118,74 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
     Ok(())
 }
 
+/// A temporary file of [`write_atomic`] whose writer is gone: its process no
+/// longer runs on this machine, or (written elsewhere, or by an older version)
+/// it is a day old. A live writer's temporary is never touched.
+fn is_orphan_temporary(path: &Path, name: &str) -> bool {
+    let Some(stem) = name.strip_prefix('.').and_then(|n| n.strip_suffix(".tmp")) else {
+        return false;
+    };
+    let mut parts = stem.rsplitn(4, '.');
+    let (_seq, pid, host) = (parts.next(), parts.next(), parts.next());
+    let pid: Option<u32> = pid.and_then(|p| p.parse().ok());
+    if let (Some(pid), Some(host)) = (pid, host) {
+        let live = Path::new("/proc").join(pid.to_string()).exists();
+        if host == host_tag() && Path::new("/proc/self").exists() {
+            return !live;
+        }
+    }
+    let age = std::fs::metadata(path)
+        .and_then(|m| m.modified())
+        .ok()
+        .and_then(|t| t.elapsed().ok());
+    age.is_some_and(|a| a.as_secs() > 24 * 3600)
+}
+
 /// Remove the temporary files [`write_atomic`] leaves behind when a process is
-/// killed between creating and renaming them (`.<name>.<pid>.tmp`).
+/// killed between creating and renaming them; those of live writers stay.
 pub fn remove_temporaries(dir: &Path) {
     if let Ok(entries) = std::fs::read_dir(dir) {
         for e in entries.flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
-            if name.starts_with('.') && name.ends_with(".tmp") {
+            if is_orphan_temporary(&e.path(), &name) {
                 let _ = std::fs::remove_file(e.path());
             }
         }
     }
+}
+
+/// Remove cache files of the old JSON format (`run-<32 hex digits>.json`),
+/// which no version reads any more.
+pub fn remove_legacy_cache_files(dir: &Path) {
+    let legacy = |name: &str| {
+        name.strip_prefix("run-")
+            .and_then(|n| n.strip_suffix(".json"))
+            .is_some_and(|k| k.len() == 32 && k.bytes().all(|b| b.is_ascii_hexdigit()))
+    };
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            if legacy(&e.file_name().to_string_lossy()) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
+/// Make sure `dir` is a folder this process can write into (creating it if
+/// needed), before any work starts.
+pub fn prepare_dir(dir: &Path) -> Result<(), StoreError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(werr(dir, std::io::Error::other("it is not a folder")));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| werr(dir, e))?;
+    let probe = dir.join(format!(
+        ".granchain-probe.{}.{}.0.tmp",
+        host_tag(),
+        std::process::id()
+    ));
+    std::fs::File::create(&probe).map_err(|e| werr(dir, e))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
 }
 
 /// Check that `path` can be written (its folder exists or can be made, and is
@@ -223,12 +334,29 @@ fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// The run cache: one JSON file per run under `dir`, keyed by the full run
-/// specification and the simulator's source hash.
+/// The run cache: one Arrow IPC file per run under `dir` (see [`encode_trace`]),
+/// named by a key of the full run specification and the simulator's source.
+/// Many processes may share one folder: every file is written to a temporary
+/// name of its own and renamed into place, and a file is only ever read as a
+/// run once its content checksum matches.
 #[derive(Debug, Clone)]
 pub struct Cache {
     pub dir: PathBuf,
     source_hash: String,
+}
+
+/// What a look-up in the cache found.
+#[derive(Debug)]
+pub enum Lookup {
+    Hit(Trace),
+    Missing,
+    /// A file is there but is not a complete run of this spec (truncated,
+    /// corrupted, another format): the run is simulated again and the file
+    /// replaced.
+    Rejected {
+        path: PathBuf,
+        reason: String,
+    },
 }
 
 impl Cache {
@@ -251,23 +379,485 @@ impl Cache {
     }
 
     pub fn path(&self, spec: &RunSpec) -> PathBuf {
-        self.dir.join(format!("run-{}.json", self.key(spec)))
+        self.dir.join(format!("run-{}.arrow", self.key(spec)))
     }
 
-    /// A cached trace, if there is a complete one for exactly this spec.
+    /// The cached trace of exactly this spec, if a complete and intact one is there.
+    pub fn lookup(&self, spec: &RunSpec) -> Lookup {
+        let path = self.path(spec);
+        let bytes = match std::fs::read(&path) {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Lookup::Missing,
+            Err(e) => {
+                return Lookup::Rejected {
+                    path,
+                    reason: e.to_string(),
+                }
+            }
+        };
+        match decode_trace(&bytes) {
+            Ok(t) if t.spec == *spec => Lookup::Hit(t),
+            Ok(_) => Lookup::Rejected {
+                path,
+                reason: "it holds another run spec".into(),
+            },
+            Err(reason) => Lookup::Rejected { path, reason },
+        }
+    }
+
+    /// [`Cache::lookup`], a hit or nothing.
     pub fn load(&self, spec: &RunSpec) -> Option<Trace> {
-        let p = self.path(spec);
-        let t: Trace = read_json(&p).ok()?;
-        (t.spec == *spec).then_some(t)
+        match self.lookup(spec) {
+            Lookup::Hit(t) => Some(t),
+            _ => None,
+        }
     }
 
     pub fn save(&self, trace: &Trace) -> Result<(), StoreError> {
-        let text = serde_json::to_vec(trace).map_err(|e| StoreError::Format {
-            path: self.path(&trace.spec).display().to_string(),
-            message: e.to_string(),
-        })?;
-        write_atomic(&self.path(&trace.spec), &text)
+        let path = self.path(&trace.spec);
+        let bytes =
+            encode_trace(trace, &self.source_hash).map_err(|message| StoreError::Table {
+                path: path.display().to_string(),
+                message,
+            })?;
+        write_atomic_with(&path, &bytes, false)
     }
+}
+
+// ---- the cache file format ----
+//
+// One Arrow IPC file (Feather v2) per run, its buffers zstd-compressed. The
+// table has one row; each column is a list holding one record field of the
+// whole run, named `<list>.<field>`: the samples, the snapshots (`snapshot.t`,
+// `snapshot.len`, and their profiles concatenated in `snapshot.x` and
+// `snapshot.v`), the contact openings and the velocity minima. f64 fields are
+// Float64 and counts and granule numbers UInt64, so integers stay integers and
+// every f64 keeps its bits; each list is stored as one contiguous buffer, so
+// reading and writing cost a copy and the compressor, not work per value. The
+// schema metadata holds the format tag, the spec and run statistics (JSON),
+// where the file came from, and a SHA-256 of the whole file, computed with
+// its own 64 hex digits as zeros and then written into place (see [`seal`]).
+// A file is parsed only once that checksum matches, so a truncated or damaged
+// file never reaches the decoder; it is read as a run only if its tag, spec
+// and every column agree.
+
+/// Format tag of the cache files; a file with another tag is not read.
+const TRACE_FORMAT: &str = "granchain-trace/2";
+
+enum Values {
+    F64(Vec<f64>),
+    U64(Vec<u64>),
+}
+
+/// The trace's record lists as named columns, in the file's order.
+fn trace_columns(t: &Trace) -> Vec<(&'static str, Values)> {
+    fn f<T>(rows: &[T], get: impl Fn(&T) -> f64) -> Values {
+        Values::F64(rows.iter().map(get).collect())
+    }
+    fn u<T>(rows: &[T], get: impl Fn(&T) -> u64) -> Values {
+        Values::U64(rows.iter().map(get).collect())
+    }
+    let s = &t.samples;
+    let snaps = &t.snapshots;
+    let o = &t.openings;
+    let m = &t.minima;
+    let concat = |get: fn(&Snapshot) -> &Vec<f64>| {
+        Values::F64(
+            snaps
+                .iter()
+                .flat_map(|sn| get(sn).iter().copied())
+                .collect(),
+        )
+    };
+    vec![
+        ("sample.t", f(s, |r| r.t)),
+        ("sample.energy", f(s, |r| r.energy)),
+        ("sample.kinetic", f(s, |r| r.kinetic)),
+        ("sample.potential", f(s, |r| r.potential)),
+        ("sample.dissipated", f(s, |r| r.dissipated)),
+        ("sample.pulse_energy", f(s, |r| r.pulse_energy)),
+        ("sample.back_energy", f(s, |r| r.back_energy)),
+        ("sample.k_max", u(s, |r| r.k_max as u64)),
+        ("sample.v_max", f(s, |r| r.v_max)),
+        ("sample.width", f(s, |r| r.width)),
+        ("sample.pulse_tail", u(s, |r| r.pulse_tail as u64)),
+        ("sample.momentum", f(s, |r| r.momentum)),
+        ("snapshot.t", f(snaps, |r| r.t)),
+        ("snapshot.len", u(snaps, |r| r.x.len() as u64)),
+        ("snapshot.x", concat(|sn| &sn.x)),
+        ("snapshot.v", concat(|sn| &sn.v)),
+        ("opening.granule", u(o, |r| r.granule as u64)),
+        ("opening.step", u(o, |r| r.step)),
+        ("opening.t", f(o, |r| r.t)),
+        ("opening.v", f(o, |r| r.v)),
+        ("minimum.granule", u(m, |r| r.granule as u64)),
+        ("minimum.t", f(m, |r| r.t)),
+        ("minimum.v", f(m, |r| r.v)),
+    ]
+}
+
+/// The key of the whole-file checksum and the prefix of its value.
+const CHECKSUM_KEY: &str = "granchain.sha256";
+const CHECKSUM_PREFIX: &[u8] = b"sha256:";
+/// The placeholder the checksum is computed over, then replaced by.
+const CHECKSUM_ZEROS: [u8; 64] = [b'0'; 64];
+/// The Arrow IPC file magic, at both ends of the file.
+const ARROW_MAGIC: &[u8] = b"ARROW1";
+/// The schema, where the checksum sits, is written near the start of the file
+/// and again in the footer: the checksum is looked for this far from either end.
+const SCHEMA_REACH: usize = 1 << 16;
+
+/// Where the 64 hex digits of the checksum sit in a cache file: every copy
+/// of the schema metadata, near either end of the file.
+fn checksum_spans(bytes: &[u8]) -> Result<Vec<std::ops::Range<usize>>, String> {
+    let n = bytes.len();
+    if n < 2 * ARROW_MAGIC.len() || !bytes.starts_with(ARROW_MAGIC) || !bytes.ends_with(ARROW_MAGIC)
+    {
+        return Err("not a complete Arrow IPC file".into());
+    }
+    let head = 0..n.min(SCHEMA_REACH);
+    let tail = n.saturating_sub(SCHEMA_REACH).max(head.end)..n;
+    let mut spans = Vec::new();
+    for region in [head, tail] {
+        let mut at = region.start;
+        while let Some(i) = bytes[at..region.end]
+            .windows(CHECKSUM_PREFIX.len())
+            .position(|w| w == CHECKSUM_PREFIX)
+        {
+            let start = at + i + CHECKSUM_PREFIX.len();
+            if start + 64 <= n {
+                spans.push(start..start + 64);
+            }
+            at = start;
+        }
+    }
+    if spans.is_empty() {
+        return Err("no checksum in the file".into());
+    }
+    Ok(spans)
+}
+
+/// SHA-256 of `bytes` with the checksum's own digits taken as zeros.
+fn file_digest(bytes: &[u8], spans: &[std::ops::Range<usize>]) -> String {
+    let mut h = Sha256::new();
+    let mut at = 0;
+    for span in spans {
+        h.update(&bytes[at..span.start]);
+        h.update(CHECKSUM_ZEROS);
+        at = span.end;
+    }
+    h.update(&bytes[at..]);
+    hex(&h.finalize())
+}
+
+/// Write the whole-file checksum into its placeholders.
+fn seal(bytes: &mut [u8]) -> Result<(), String> {
+    let spans = checksum_spans(bytes)?;
+    if spans.iter().any(|s| bytes[s.clone()] != CHECKSUM_ZEROS) {
+        return Err("the checksum placeholder is not where it was written".into());
+    }
+    let digest = file_digest(bytes, &spans);
+    for span in spans {
+        bytes[span].copy_from_slice(digest.as_bytes());
+    }
+    Ok(())
+}
+
+/// Check the whole-file checksum before anything parses the file.
+fn verify_seal(bytes: &[u8]) -> Result<(), String> {
+    let spans = checksum_spans(bytes)?;
+    let digest = file_digest(bytes, &spans);
+    if spans.iter().any(|s| bytes[s.clone()] != *digest.as_bytes()) {
+        return Err("checksum mismatch: the file is damaged or incomplete".into());
+    }
+    Ok(())
+}
+
+/// A column of one row holding the whole list.
+fn list_column(name: &str, values: Values) -> polars::prelude::Column {
+    let inner = match values {
+        Values::F64(v) => Float64Chunked::from_vec(name.into(), v).into_series(),
+        Values::U64(v) => UInt64Chunked::from_vec(name.into(), v).into_series(),
+    };
+    let mut ca: ListChunked = std::iter::once(Some(inner)).collect();
+    ca.rename(name.into());
+    ca.into_series().into()
+}
+
+/// Where a cache file came from, for someone who finds one on disk.
+fn cache_provenance(source_hash: &str) -> String {
+    static COMMIT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    let commit =
+        COMMIT.get_or_init(|| git(&["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into()));
+    format!(
+        "granchain {} (commit {commit}), simulator source {source_hash}",
+        env!("CARGO_PKG_VERSION")
+    )
+}
+
+/// The bytes of a cache file for `trace` (see the format note above).
+pub fn encode_trace(trace: &Trace, source_hash: &str) -> Result<Vec<u8>, String> {
+    let cols = trace_columns(trace);
+    let spec_json = serde_json::to_string(&trace.spec).map_err(|e| e.to_string())?;
+    let stats_json = serde_json::to_string(&trace.stats).map_err(|e| e.to_string())?;
+    let frame_cols = cols.into_iter().map(|(n, v)| list_column(n, v)).collect();
+    let mut df = DataFrame::new(1, frame_cols).map_err(|e| e.to_string())?;
+    let placeholder = format!(
+        "{}{}",
+        String::from_utf8_lossy(CHECKSUM_PREFIX),
+        String::from_utf8_lossy(&CHECKSUM_ZEROS)
+    );
+    let metadata: BTreeMap<PlSmallStr, PlSmallStr> = [
+        ("granchain.format", TRACE_FORMAT.to_string()),
+        ("granchain.spec", spec_json),
+        ("granchain.stats", stats_json),
+        ("granchain.provenance", cache_provenance(source_hash)),
+        (CHECKSUM_KEY, placeholder),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.into(), v.into()))
+    .collect();
+    let mut buf = Vec::new();
+    let mut writer = IpcWriter::new(&mut buf)
+        .with_compression(Some(IpcCompression::ZSTD(Default::default())))
+        .with_parallel(false);
+    writer.set_custom_schema_metadata(Arc::new(metadata));
+    writer.finish(&mut df).map_err(|e| e.to_string())?;
+    seal(&mut buf)?;
+    Ok(buf)
+}
+
+/// The one list in a column, as one contiguous array with no value missing.
+fn list_inner(col: &polars::prelude::Column) -> Result<Series, String> {
+    let name = col.name();
+    let list = col
+        .list()
+        .map_err(|_| format!("column {name} is not a list"))?;
+    if list.len() != 1 {
+        return Err(format!("column {name} has {} rows, not 1", list.len()));
+    }
+    let inner = list
+        .get_as_series(0)
+        .ok_or_else(|| format!("column {name} is empty"))?;
+    if inner.null_count() != 0 {
+        return Err(format!("column {name} has missing values"));
+    }
+    Ok(if inner.n_chunks() == 1 {
+        inner
+    } else {
+        inner.rechunk()
+    })
+}
+
+/// Read a cache file back; any mismatch (truncation, a flipped bit, another
+/// format) is an error naming what is wrong, never a trace.
+pub fn decode_trace(bytes: &[u8]) -> Result<Trace, String> {
+    verify_seal(bytes)?;
+    let mut reader = IpcReader::new(std::io::Cursor::new(bytes));
+    let metadata = reader
+        .custom_metadata()
+        .map_err(|e| format!("not a readable Arrow IPC file: {e}"))?
+        .ok_or("the file has no metadata")?;
+    let meta = |key: &str| {
+        metadata
+            .get(key)
+            .map(|v| v.to_string())
+            .ok_or_else(|| format!("metadata {key} is missing"))
+    };
+    let format = meta("granchain.format")?;
+    if format != TRACE_FORMAT {
+        return Err(format!("format {format}, expected {TRACE_FORMAT}"));
+    }
+    let spec: RunSpec =
+        serde_json::from_str(&meta("granchain.spec")?).map_err(|e| e.to_string())?;
+    let stats: RunStats =
+        serde_json::from_str(&meta("granchain.stats")?).map_err(|e| e.to_string())?;
+    let df = reader
+        .finish()
+        .map_err(|e| format!("unreadable columns: {e}"))?;
+    let mut cols = Vec::with_capacity(df.width());
+    for col in df.columns() {
+        match col.dtype() {
+            DataType::List(inner) if matches!(**inner, DataType::Float64 | DataType::UInt64) => {
+                cols.push((col.name().to_string(), list_inner(col)?));
+            }
+            other => return Err(format!("column {} has type {other}", col.name())),
+        }
+    }
+    let table = Columns {
+        cols,
+        used: std::cell::Cell::new(0),
+    };
+    let trace = Trace {
+        spec,
+        samples: samples_from(&table)?,
+        snapshots: snapshots_from(&table)?,
+        openings: openings_from(&table)?,
+        minima: minima_from(&table)?,
+        stats,
+    };
+    if table.used.get() != table.cols.len() {
+        return Err(format!(
+            "{} unexpected or repeated columns",
+            table.cols.len().abs_diff(table.used.get())
+        ));
+    }
+    Ok(trace)
+}
+
+/// Decoded columns, each an array borrowed by the records being rebuilt
+/// (no copy besides the records themselves); `used` counts the look-ups, so
+/// that a column no record reads is noticed.
+struct Columns {
+    cols: Vec<(String, Series)>,
+    used: std::cell::Cell<usize>,
+}
+
+impl Columns {
+    fn get(&self, name: &str) -> Result<&Series, String> {
+        let (_, s) = self
+            .cols
+            .iter()
+            .find(|(n, _)| n == name)
+            .ok_or_else(|| format!("column {name} is missing"))?;
+        self.used.set(self.used.get() + 1);
+        Ok(s)
+    }
+    fn f(&self, name: &str) -> Result<&[f64], String> {
+        self.get(name)?
+            .f64()
+            .and_then(|ca| ca.cont_slice())
+            .map_err(|_| format!("column {name} is not Float64"))
+    }
+    fn u(&self, name: &str) -> Result<&[u64], String> {
+        self.get(name)?
+            .u64()
+            .and_then(|ca| ca.cont_slice())
+            .map_err(|_| format!("column {name} is not UInt64"))
+    }
+}
+
+fn same_len(lens: &[usize], list: &str) -> Result<usize, String> {
+    match lens.first() {
+        Some(&l) if lens.iter().all(|&x| x == l) => Ok(l),
+        Some(_) => Err(format!("the {list} columns differ in length")),
+        None => Ok(0),
+    }
+}
+
+fn samples_from(c: &Columns) -> Result<Vec<Sample>, String> {
+    let (t, energy, kinetic, potential) = (
+        c.f("sample.t")?,
+        c.f("sample.energy")?,
+        c.f("sample.kinetic")?,
+        c.f("sample.potential")?,
+    );
+    let (dissipated, pulse_energy, back_energy, k_max) = (
+        c.f("sample.dissipated")?,
+        c.f("sample.pulse_energy")?,
+        c.f("sample.back_energy")?,
+        c.u("sample.k_max")?,
+    );
+    let (v_max, width, pulse_tail, momentum) = (
+        c.f("sample.v_max")?,
+        c.f("sample.width")?,
+        c.u("sample.pulse_tail")?,
+        c.f("sample.momentum")?,
+    );
+    let n = same_len(
+        &[
+            t.len(),
+            energy.len(),
+            kinetic.len(),
+            potential.len(),
+            dissipated.len(),
+            pulse_energy.len(),
+            back_energy.len(),
+            k_max.len(),
+            v_max.len(),
+            width.len(),
+            pulse_tail.len(),
+            momentum.len(),
+        ],
+        "sample",
+    )?;
+    Ok((0..n)
+        .map(|i| Sample {
+            t: t[i],
+            energy: energy[i],
+            kinetic: kinetic[i],
+            potential: potential[i],
+            dissipated: dissipated[i],
+            pulse_energy: pulse_energy[i],
+            back_energy: back_energy[i],
+            k_max: k_max[i] as usize,
+            v_max: v_max[i],
+            width: width[i],
+            pulse_tail: pulse_tail[i] as usize,
+            momentum: momentum[i],
+        })
+        .collect())
+}
+
+fn snapshots_from(c: &Columns) -> Result<Vec<Snapshot>, String> {
+    let (t, lens, x, v) = (
+        c.f("snapshot.t")?,
+        c.u("snapshot.len")?,
+        c.f("snapshot.x")?,
+        c.f("snapshot.v")?,
+    );
+    same_len(&[t.len(), lens.len()], "snapshot")?;
+    let total: u64 = lens.iter().sum();
+    if same_len(&[x.len(), v.len()], "snapshot profile")? as u64 != total {
+        return Err("snapshot lengths do not add up to the profiles".into());
+    }
+    let mut at = 0usize;
+    Ok(t.iter()
+        .zip(lens)
+        .map(|(&t, &len)| {
+            let r = at..at + len as usize;
+            at += len as usize;
+            Snapshot {
+                t,
+                x: x[r.clone()].to_vec(),
+                v: v[r].to_vec(),
+            }
+        })
+        .collect())
+}
+
+fn openings_from(c: &Columns) -> Result<Vec<Opening>, String> {
+    let (granule, step, t, v) = (
+        c.u("opening.granule")?,
+        c.u("opening.step")?,
+        c.f("opening.t")?,
+        c.f("opening.v")?,
+    );
+    let n = same_len(&[granule.len(), step.len(), t.len(), v.len()], "opening")?;
+    Ok((0..n)
+        .map(|i| Opening {
+            granule: granule[i] as usize,
+            step: step[i],
+            t: t[i],
+            v: v[i],
+        })
+        .collect())
+}
+
+fn minima_from(c: &Columns) -> Result<Vec<Minimum>, String> {
+    let (granule, t, v) = (
+        c.u("minimum.granule")?,
+        c.f("minimum.t")?,
+        c.f("minimum.v")?,
+    );
+    let n = same_len(&[granule.len(), t.len(), v.len()], "minimum")?;
+    Ok((0..n)
+        .map(|i| Minimum {
+            granule: granule[i] as usize,
+            t: t[i],
+            v: v[i],
+        })
+        .collect())
 }
 
 fn git(args: &[&str]) -> Option<String> {
