@@ -3,6 +3,7 @@
 //! See ARCHITECTURE.md for the code map and its invariants.
 
 pub mod analysis;
+pub mod cluster;
 pub mod cost;
 pub mod crosscheck;
 pub mod figures;

@@ -95,6 +95,23 @@ enum Cmd {
         #[arg(long, default_value = ".")]
         out: PathBuf,
     },
+    /// Write the runs the selected stages need as a plan (JSON lines, longest
+    /// first) for `granchain run` or `granchain slurm`.
+    #[command(
+        after_help = "Example:\n  granchain plan --out sweep.jsonl --cache /shared/granchain-cache\n  granchain plan --only fig05 --quick --out quick.jsonl"
+    )]
+    Plan(cli_cluster::PlanArgs),
+    /// Run plan entries into the cache (one after the other; cached ones are skipped).
+    #[command(
+        after_help = "Example:\n  granchain run --plan sweep.jsonl --index 0\n  granchain run --plan sweep.jsonl --index 3-7,12"
+    )]
+    Run(cli_cluster::RunArgs),
+    /// Write a plan's Slurm array job (PLAN.sbatch) for the entries not yet
+    /// cached; submit it, wait, and report what is missing or failed.
+    #[command(
+        after_help = "Example:\n  granchain slurm --plan sweep.jsonl\n  granchain slurm --plan sweep.jsonl --partition short --max-parallel 50 --submit --wait"
+    )]
+    Slurm(cli_cluster::SlurmArgs),
     /// Print the claims ledger as a table.
     #[command(after_help = "Example:\n  granchain claims\n  granchain claims --out target/quick")]
     Claims {
@@ -153,7 +170,7 @@ struct SimulateArgs {
     out: PathBuf,
 }
 
-fn command_line() -> String {
+pub(crate) fn command_line() -> String {
     std::env::args().collect::<Vec<_>>().join(" ")
 }
 
@@ -238,7 +255,7 @@ fn simulate(args: &SimulateArgs) -> Result<()> {
 }
 
 /// The mode the `--quick` and `--tiny` flags ask for.
-fn mode_of(quick: bool, tiny: bool) -> Mode {
+pub(crate) fn mode_of(quick: bool, tiny: bool) -> Mode {
     match (quick, tiny) {
         (_, true) => Mode::Tiny,
         (true, false) => Mode::Quick,
@@ -249,7 +266,7 @@ fn mode_of(quick: bool, tiny: bool) -> Mode {
 /// The cache folder chosen on the command line (`--cache`) or else by
 /// `GRANCHAIN_CACHE` (empty counts as unset), checked to be a writable folder;
 /// `None`: the default under the output root.
-fn cache_choice(flag: Option<PathBuf>) -> Result<Option<PathBuf>> {
+pub(crate) fn cache_choice(flag: Option<PathBuf>) -> Result<Option<PathBuf>> {
     let env = std::env::var_os(pipeline::CACHE_ENV).filter(|v| !v.is_empty());
     let (dir, name) = match (flag, env) {
         (Some(d), _) => (d, "--cache".to_string()),
@@ -721,6 +738,8 @@ mod bare_kernel_stand_in {
     }
 }
 
+mod cli_cluster;
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -757,6 +776,9 @@ fn main() -> ExitCode {
         Cmd::Check(args) => check(args),
         Cmd::BenchFigures { quick, cache } => bench_figures(quick, cache),
         Cmd::Crosscheck { short, out } => crosscheck(short, &out),
+        Cmd::Plan(args) => cli_cluster::plan(args),
+        Cmd::Run(args) => cli_cluster::run(args),
+        Cmd::Slurm(args) => cli_cluster::slurm(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -276,7 +276,7 @@ pub fn collect_runs(
 
 /// Load `spec` from the cache, or simulate it and save it there.
 /// Returns the trace and the seconds spent simulating (`None`: it was cached).
-fn obtain_run(
+pub fn obtain_run(
     spec: &RunSpec,
     cache: &Cache,
     progress: &(dyn Fn(Progress) + Sync),

@@ -382,6 +382,11 @@ impl Cache {
         hex(&h.finalize())[..32].to_string()
     }
 
+    /// The simulator's source hash this cache's keys are made with.
+    pub fn source_hash(&self) -> &str {
+        &self.source_hash
+    }
+
     pub fn path(&self, spec: &RunSpec) -> PathBuf {
         self.dir.join(format!("run-{}.arrow", self.key(spec)))
     }
@@ -916,7 +921,7 @@ fn machine() -> String {
     )
 }
 
-fn now_utc() -> String {
+pub fn now_utc() -> String {
     Command::new("date")
         .args(["-u", "+%Y-%m-%dT%H:%M:%SZ"])
         .output()
