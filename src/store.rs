@@ -865,11 +865,24 @@ fn minima_from(c: &mut Columns) -> Result<Vec<Minimum>, String> {
         .collect())
 }
 
+/// `git args` in the current folder or, outside a checkout (a cluster job's
+/// folder), at the top of the checkout this program's binary was built in.
 fn git(args: &[&str]) -> Option<String> {
-    let out = Command::new("git").args(args).output().ok()?;
-    out.status
-        .success()
-        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+    let run = |dir: Option<&Path>, args: &[&str]| {
+        let mut c = Command::new("git");
+        if let Some(d) = dir {
+            c.arg("-C").arg(d);
+        }
+        let out = c.args(args).output().ok()?;
+        out.status
+            .success()
+            .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+    };
+    run(None, args).or_else(|| {
+        let exe = std::env::current_exe().ok()?;
+        let top = run(exe.parent(), &["rev-parse", "--show-toplevel"])?;
+        run(Some(Path::new(&top)), args)
+    })
 }
 
 /// Versions of the crates that matter, read from Cargo.lock at compile time.
