@@ -64,7 +64,7 @@ pub struct SlurmArgs {
     #[arg(long)]
     submit: bool,
     /// Wait until the array ends, then report what is missing or failed.
-    #[arg(long, requires = "submit")]
+    #[arg(long)]
     wait: bool,
     /// Another cache than the plan's (GRANCHAIN_CACHE sets it too).
     #[arg(long, value_name = "DIR")]
@@ -143,6 +143,9 @@ pub fn run(args: RunArgs) -> Result<()> {
 }
 
 pub fn slurm(args: SlurmArgs) -> Result<()> {
+    if args.wait && !args.submit {
+        bail!("invalid --wait without --submit: --wait follows the array that --submit submits");
+    }
     let opts = slurm::SlurmOptions {
         plan: args.plan.clone(),
         cache: cache_choice(args.cache)?,
