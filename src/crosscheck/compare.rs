@@ -5,6 +5,7 @@
 //! program or touches a file.
 
 use crate::analysis::{energy, fit};
+use crate::sim::observe::Totals;
 use crate::sim::{EnergySeries, Observer, Sample, View};
 
 /// Positions (displacements from rest) and velocities of every granule at
@@ -202,6 +203,7 @@ pub fn contact_force(n: f64, d: f64) -> f64 {
 pub fn energy_samples(f: &Frames, n: f64) -> Vec<Sample> {
     let mut series = EnergySeries::default();
     let mut contact = vec![0.0; f.len];
+    let mut kinetic = vec![0.0; f.len];
     for i in 0..f.count() {
         let (x, v) = (&f.x[i], &f.v[i]);
         for k in 0..f.len {
@@ -211,6 +213,9 @@ pub fn energy_samples(f: &Frames, n: f64) -> Vec<Sample> {
                 0.0
             };
         }
+        for (kin, &vk) in kinetic.iter_mut().zip(v) {
+            *kin = 0.5 * vk * vk;
+        }
         let view = View {
             step: (f.t[i] / f.dt).round() as u64,
             t: f.t[i],
@@ -218,8 +223,10 @@ pub fn energy_samples(f: &Frames, n: f64) -> Vec<Sample> {
             v,
             end: f.len - 1,
             contact_energy: &contact,
+            kinetic_energy: &kinetic,
             dissipated: f64::NAN,
             is_sample: true,
+            totals: Totals::of(v, &contact, f.len - 1),
         };
         series.observe(&view);
     }

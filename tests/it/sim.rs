@@ -1,11 +1,153 @@
 //! The simulator tested by the laws it must obey: energy budget, the discrete
 //! momentum law, force = -dV/d(overlap), second-order convergence, exact
-//! skipping of granules at rest, and agreement with the scalar reference path.
+//! skipping of granules at rest, and agreement with a plain scalar reference
+//! integrator written here. (The two kernels are compared bit for bit in the
+//! library's own unit tests, src/sim/tests.rs, which see the portable kernel.)
 
-use granchain::sim::kernel::{
+use granchain::sim::law::{
     Harmonic, HertzGeneral, HertzLinear, HertzQuadratic, HertzThreeHalves, Law,
 };
-use granchain::sim::{reference, simulate, ForceLaw, RunSpec, SimError};
+use granchain::sim::{simulate, ForceLaw, RunSpec, SimError};
+
+/// The scalar reference path: the scheme of `sim::scheme` written the plain way
+/// (separate passes, every granule every step, `powf` for every exponent), in
+/// flush-to-zero arithmetic throughout (`sim::ftz`), to check the fast kernels
+/// against.
+mod reference {
+    use granchain::sim::ftz::{add, flush, mul, sub};
+    use granchain::sim::{ForceLaw, RunSpec, SimError};
+
+    fn force(law: ForceLaw, n: f64, d: f64) -> f64 {
+        match law {
+            ForceLaw::Harmonic => d,
+            ForceLaw::Hertz if d > 0.0 => flush(d.powf(n - 1.0)),
+            ForceLaw::Hertz => 0.0,
+        }
+    }
+
+    fn accelerations(spec: &RunSpec, x: &[f64], a: &mut [f64]) {
+        a.fill(0.0);
+        for k in 0..x.len() - 1 {
+            let g = force(spec.law, spec.n, sub(x[k], x[k + 1]));
+            a[k] = sub(a[k], g);
+            a[k + 1] = add(a[k + 1], g);
+        }
+    }
+
+    /// Positions and velocities at `t_end`, integrating every granule every
+    /// step with the leapfrog form of D(h/2) K(h/2) X(h) K(h/2) D(h/2).
+    pub fn integrate(spec: &RunSpec) -> Result<(Vec<f64>, Vec<f64>), SimError> {
+        spec.validate()?;
+        let l = spec.granules();
+        let (h, hh) = (spec.dt, 0.5 * spec.dt);
+        let q = (-0.5 * spec.gamma * h).exp();
+        let q2 = q * q;
+        let mut x = vec![0.0; l];
+        // u holds the half-step velocities u_{n-1/2}; a_0 = 0 at the start.
+        let mut u = vec![0.0; l];
+        let mut a = vec![0.0; l];
+        u[spec.struck - 1] = spec.v0 / q;
+        for _ in 0..spec.steps() {
+            accelerations(spec, &x, &mut a);
+            for k in 0..l {
+                let w = add(u[k], mul(hh, a[k]));
+                u[k] = add(mul(q2, w), mul(hh, a[k]));
+            }
+            for k in 0..l {
+                x[k] = add(x[k], mul(h, u[k]));
+            }
+        }
+        accelerations(spec, &x, &mut a);
+        let v = (0..l).map(|k| mul(q, add(u[k], mul(hh, a[k])))).collect();
+        Ok((x, v))
+    }
+}
+
+/// Every double of the form m 2^e for the mantissas and the exponents around
+/// the subnormal range that flush-to-zero arithmetic must get right.
+fn near_the_subnormal_range() -> Vec<f64> {
+    let mut out = vec![0.0, -0.0, 1.0, -3.5, f64::MIN_POSITIVE, -f64::MIN_POSITIVE];
+    for e in (-1080..-940).chain(-560..-480).chain([-100, -1, 0, 7]) {
+        for m in [1.0, 1.25, 1.5, 1.999_999_999_999_999_8] {
+            let v = m * 2f64.powi(e / 2) * 2f64.powi(e - e / 2);
+            if v != 0.0 && v.abs() >= f64::MIN_POSITIVE {
+                out.extend([v, -v]);
+            }
+        }
+    }
+    out
+}
+
+/// An operation, and the same operation with its result scaled by `s` (a power
+/// of two), formed where it is far from the subnormal range.
+type Op = (fn(f64, f64) -> f64, fn(f64, f64, f64) -> f64);
+
+const OPS: [(&str, Op); 4] = [
+    ("add", (|a, b| a + b, |a, b, s| a * s + b * s)),
+    ("sub", (|a, b| a - b, |a, b, s| a * s - b * s)),
+    (
+        "mul",
+        (
+            |a, b| a * b,
+            |a, b, s| {
+                if a.abs() <= b.abs() {
+                    (a * s) * b
+                } else {
+                    a * (b * s)
+                }
+            },
+        ),
+    ),
+    ("div", (|a, b| a / b, |a, b, s| (a * s) / b)),
+];
+
+/// The flush-to-zero rule as x86 processors apply it: the result rounded
+/// with unbounded exponent (here: formed at a scale of 2^600), a zero of its
+/// sign where that is below the smallest normal.
+fn ftz_of((op, scaled): Op, a: f64, b: f64) -> f64 {
+    let ieee = op(a, b);
+    if ieee.is_nan() || ieee.abs() >= 2f64.powi(-1000) {
+        return ieee;
+    }
+    let s = 2f64.powi(600);
+    let r = scaled(a, b, s);
+    if r.abs() < f64::MIN_POSITIVE * s {
+        0.0f64.copysign(r)
+    } else {
+        r / s
+    }
+}
+
+#[test]
+fn flush_to_zero_operations_are_ieee_with_subnormals_set_to_zero() {
+    use granchain::sim::ftz;
+    let vals = near_the_subnormal_range();
+    let mut flushed = 0;
+    for &a in &vals {
+        for &b in &vals {
+            let got = [
+                ftz::add(a, b),
+                ftz::sub(a, b),
+                ftz::mul(a, b),
+                ftz::div(a, b),
+            ];
+            for ((name, op), got) in OPS.into_iter().zip(got) {
+                let want = ftz_of(op, a, b);
+                // Same bits (NaN only where IEEE gives NaN), never a subnormal.
+                assert!(
+                    got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                    "{name}({a:e}, {b:e}) = {got:e}, flush-to-zero gives {want:e}"
+                );
+                flushed += usize::from(op.0(a, b) != 0.0 && want == 0.0);
+            }
+        }
+        let sq = ftz::square(a);
+        let want = ftz_of(OPS[2].1, a, a).abs();
+        assert_eq!(sq.to_bits(), want.to_bits(), "square({a:e})");
+    }
+    // The grid does reach into the subnormal range.
+    assert!(flushed > 1000, "only {flushed} results were flushed");
+}
 
 fn spec(n: f64, gamma: f64, t_end: f64, dt: f64) -> RunSpec {
     let mut s = RunSpec::new(n, gamma, t_end);
@@ -220,21 +362,37 @@ fn fast_kernel_agrees_with_reference_over_a_long_run() {
 }
 
 #[test]
-fn a_chain_too_short_is_rejected_and_a_moving_far_end_stops_the_run() {
+fn a_chain_too_short_is_rejected_and_the_shortest_legal_one_never_feels_its_end() {
     let mut s = spec(2.0, 0.0, 100.0, 0.02);
     s.n_granules = Some(50);
     match s.validate() {
         Err(SimError::InvalidParameter { name, .. }) => assert_eq!(name, "n_granules"),
         other => panic!("expected a length error, got {other:?}"),
     }
-    // A legal length, but a harmonic chain's precursor outruns the bound: the
-    // run must stop with FarEndMoved rather than reflect from the end.
+    // The harmonic chain's precursor reaches furthest. At the shortest length
+    // validation accepts, the run must neither stop with FarEndMoved nor feel
+    // the far end: it gives the same bits as on a chain twice as long.
     let mut h = spec(2.0, 0.0, 30.0, 0.02);
     h.law = ForceLaw::Harmonic;
-    h.v0 = 1.0;
+    h.snapshot_times = vec![30.0];
     h.n_granules = Some(h.min_granules());
-    let r = simulate(&h);
-    assert!(matches!(r, Err(SimError::FarEndMoved { .. })) || r.is_ok());
+    let short = simulate(&h).expect("the shortest legal chain runs to t_end");
+    h.n_granules = Some(2 * h.min_granules());
+    let long = simulate(&h).unwrap();
+    assert!(short.stats.reached < h.min_granules());
+    assert_eq!(short.stats, long.stats);
+    let bits = |tr: &granchain::sim::Trace| -> Vec<u64> {
+        let snap = &tr.snapshots[0];
+        let e = tr.samples.iter().map(|r| r.energy);
+        snap.x
+            .iter()
+            .chain(&snap.v)
+            .copied()
+            .chain(e)
+            .map(f64::to_bits)
+            .collect()
+    };
+    assert_eq!(bits(&short), bits(&long));
 }
 
 #[test]
@@ -255,60 +413,6 @@ fn contact_openings_are_located_inside_the_step() {
     // The first granule is ejected backwards.
     let first = tr.openings.iter().find(|o| o.granule == 1).unwrap();
     assert!(first.v < 0.0);
-}
-
-fn kernel_run<L: Law>(
-    law: L,
-    vector: bool,
-    steps: u64,
-) -> (Vec<f64>, Vec<f64>, Vec<f64>, usize, usize) {
-    use granchain::sim::kernel::{self, Coeffs, Recorder};
-    let len = 203; // not a multiple of 8: the scalar tail is exercised too
-    let c = Coeffs::new(0.02, 0.03);
-    let mut x = vec![0.0; len];
-    let mut u = vec![0.0; len];
-    u[0] = 1.0 / c.q;
-    u[100] = 0.7 / c.q; // a second pulse, so contacts open inside blocks
-    let mut rec = Recorder::new(len, true);
-    let mut s = Vec::new();
-    for n in 0..steps {
-        let t = n as f64 * c.h;
-        s.push(if vector {
-            kernel::step::<L, true>(law, &c, &mut x, &mut u, len - 1, n, t, 0.03, &mut rec)
-        } else {
-            kernel::step_portable::<L, true>(law, &c, &mut x, &mut u, len - 1, n, t, 0.03, &mut rec)
-        });
-    }
-    let openings = rec
-        .openings
-        .iter()
-        .map(|o| o.t.to_bits() as usize ^ o.granule)
-        .fold(0, |a, b| a ^ b);
-    let minima = rec
-        .minima
-        .iter()
-        .map(|m| m.v.to_bits() as usize ^ m.granule)
-        .fold(0, |a, b| a ^ b);
-    assert!(!rec.openings.is_empty() && !rec.minima.is_empty());
-    (x, u, s, openings, minima)
-}
-
-#[test]
-fn vector_and_portable_kernels_agree_to_the_last_bit() {
-    // On a machine without AVX-512 both calls take the portable path and the
-    // test is trivially true; on this project's machines it compares the two.
-    assert_eq!(
-        kernel_run(HertzLinear, true, 3000),
-        kernel_run(HertzLinear, false, 3000)
-    );
-    assert_eq!(
-        kernel_run(HertzThreeHalves, true, 3000),
-        kernel_run(HertzThreeHalves, false, 3000)
-    );
-    assert_eq!(
-        kernel_run(Harmonic, true, 3000),
-        kernel_run(Harmonic, false, 3000)
-    );
 }
 
 /// Right-hand side of eq:motion_rescaled for an independent integrator.
@@ -393,5 +497,74 @@ fn the_scheme_converges_to_an_independent_runge_kutta_solution() {
             e2 < 1e-4,
             "n={n}: relative velocity error {e2:e} at dt = 0.005"
         );
+    }
+}
+
+/// `RunSpec::reach` as first written: a linear scan for the first k whose
+/// linear-chain tail bound falls below the smallest double.
+fn reach_by_scan(s: &RunSpec) -> usize {
+    let t = s.t_end;
+    let pulse = s.speed_bound() * t + 8.0 * t.cbrt() + 16.0;
+    let floor = -750.0 - s.v0.abs().max(1.0).ln();
+    let ln_t = t.max(1.0).ln();
+    let ln_fact =
+        |m: f64| m * m.ln() - m + 0.5 * (2.0 * std::f64::consts::PI * m).ln() + 1.0 / (12.0 * m);
+    let mut k = 1.0f64;
+    while 2.0 * k * ln_t - ln_fact(2.0 * k) > floor {
+        k += 1.0;
+    }
+    pulse.max(k + 4.0).ceil() as usize
+}
+
+#[test]
+fn the_reach_is_found_by_bisection_as_by_the_scan_and_fast_for_any_end_time() {
+    for n in [2.0, 2.5, 6.0] {
+        for v0 in [1.0, 0.3, 50.0] {
+            for t in [
+                0.01,
+                0.5,
+                1.0,
+                7.3,
+                20.0,
+                150.0,
+                1000.0,
+                2857.142857142857,
+                20000.0,
+                1e5,
+            ] {
+                let mut s = RunSpec::new(n, 0.0, t);
+                s.v0 = v0;
+                assert_eq!(s.reach(), reach_by_scan(&s), "n={n} v0={v0} t={t}");
+            }
+        }
+    }
+    // The scan would take ~1e12 steps here; the bisection answers at once, so
+    // validation of an absurd end time is immediate.
+    let s = RunSpec::new(2.0, 0.0, 1e12);
+    assert!(s.reach() as f64 > 1.3e12);
+}
+
+#[test]
+fn the_memory_estimate_counts_state_recorder_snapshots_and_samples() {
+    let mut s = RunSpec::new(2.0, 0.01, 100.0);
+    s.n_granules = Some(1_000_000);
+    s.snapshot_times = vec![10.0, 50.0, 100.0];
+    s.record_events = true;
+    s.record_minima = true;
+    let m = s.memory_estimate();
+    // 8 doubles per granule of state; two history doubles and 2 bits for minima;
+    // x and v per snapshot; one sample (and one stop) per time unit.
+    assert_eq!(m.state, 32_000_000);
+    assert_eq!(m.recorder, 16_250_000);
+    assert_eq!(m.snapshots, 48_000_000);
+    let per_sample = std::mem::size_of::<granchain::sim::Sample>() as u64 + 8;
+    assert_eq!(m.samples, (100 + 2 + 3) * per_sample);
+    let total = m.total();
+    assert!(s.check_memory(total).is_ok());
+    match s.check_memory(total - 1) {
+        Err(SimError::NotEnoughMemory { needed, available }) => {
+            assert_eq!((needed, available), (m, total - 1));
+        }
+        other => panic!("expected NotEnoughMemory, got {other:?}"),
     }
 }
