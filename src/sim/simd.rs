@@ -23,6 +23,9 @@ unsafe fn force<L: Law>(d: __m512d) -> __m512d {
         LawKind::Linear => _mm512_max_pd(d, zero),
         LawKind::ThreeHalves => {
             let dm = _mm512_max_pd(d, zero);
+            // `vsqrtpd` stays: an exactly rounded rsqrt14 + Newton root (commit
+            // d2844a5) made the bare compressed chain ~20% faster, but the
+            // paper's n = 5/2 runs, which track events, no faster (measured).
             // Skip the square roots when every contact of the block is open.
             if _mm512_cmp_pd_mask::<_CMP_GT_OQ>(dm, zero) == 0 {
                 zero
