@@ -32,8 +32,10 @@ crosscheck: $(BIN)
 
 ## The test suite: the quick reproduction checked against the expected ledger,
 ## a real-browser check of the quick report, then the integration tests
-## (tiny-parameter end-to-end test of every figure stage included), whose
-## summary line closes the output.
+## (tiny-parameter end-to-end test of every figure stage included, and the
+## quick plan run as an array on a one-node Slurm cluster the test starts,
+## installing Debian's slurm-wlm if missing), whose summary line closes the
+## output.
 test: test-quick test-browser
 	$(MAKE) --no-print-directory test-rust
 

@@ -98,7 +98,7 @@ enum Cmd {
     /// Write the runs the selected stages need as a plan (JSON lines, longest
     /// first) for `granchain run` or `granchain slurm`.
     #[command(
-        after_help = "Example:\n  granchain plan --out sweep.jsonl --cache /shared/granchain-cache\n  granchain plan --only fig05 --quick --out quick.jsonl"
+        after_help = "Example:\n  granchain plan --out sweep.jsonl --cache /scratch/granchain-cache\n  granchain plan --only fig05 --quick --out quick.jsonl"
     )]
     Plan(cli_cluster::PlanArgs),
     /// Run plan entries into the cache (one after the other; cached ones are skipped).

@@ -64,9 +64,9 @@ pub enum ClusterError {
     Pipeline(#[from] PipelineError),
 }
 
-/// The files that belong to one plan, beside it: for `sweep.jsonl`,
-/// `sweep.sbatch`, `sweep.logs/` (one log per array task), `sweep.status/`
-/// (one outcome record per entry) and `sweep.submitted.json` (the last
+/// The files that belong to one plan, beside it: for `<plan>.jsonl`,
+/// `<plan>.sbatch`, `<plan>.logs/` (one log per array task), `<plan>.status/`
+/// (one outcome record per entry) and `<plan>.submitted.json` (the last
 /// submission: its job id and which entries each task ran).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanPaths {

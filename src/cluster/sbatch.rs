@@ -13,8 +13,9 @@ use crate::ledger::Provenance;
 /// task's estimated wall time plus `TIME_FLOOR_SECONDS`, and `MEMORY_FACTOR`
 /// times its largest entry's estimated memory, at least `MEMORY_FLOOR_BYTES`.
 /// The time estimate assumes the hand-vectorised AVX-512 kernel; the portable
-/// kernel (a node without AVX-512) took 2.4 times the CPU time on the quick
-/// reproduction, and a factor of 4 leaves room for a slower or shared node.
+/// kernel (a node without AVX-512) took 2.4 times the CPU time of the quick
+/// reproduction (3.4 times its simulation time on a loaded machine), and a
+/// factor of 4 leaves room for a slower or shared node.
 /// The floor covers starting the process and writing the cache file to a
 /// shared filesystem.
 pub const TIME_FACTOR: f64 = 4.0;

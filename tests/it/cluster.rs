@@ -238,7 +238,7 @@ fn requests_are_the_estimates_with_their_stated_margins() {
 fn script_for(tasks: &[Task], partition: Option<&str>, max_parallel: Option<usize>) -> String {
     let prov = store::provenance("granchain slurm --plan p.jsonl", true);
     sbatch::render(&sbatch::Script {
-        plan: PathBuf::from("/shared/p.jsonl"),
+        plan: PathBuf::from("/scratch/p.jsonl"),
         plan_sha256: "ab".repeat(32),
         plan_entries: 9,
         mode: "quick".into(),
@@ -248,8 +248,8 @@ fn script_for(tasks: &[Task], partition: Option<&str>, max_parallel: Option<usiz
         partition,
         max_parallel,
         granchain: PathBuf::from("/opt/it's/granchain"),
-        cache: PathBuf::from("/shared/cache"),
-        logs: PathBuf::from("/shared/p.logs"),
+        cache: PathBuf::from("/scratch/cache"),
+        logs: PathBuf::from("/scratch/p.logs"),
     })
 }
 
@@ -288,7 +288,7 @@ fn the_script_says_where_it_came_from_and_runs_each_task_s_entries() {
         prov.version, prov.git_commit
     )));
     assert!(s.contains(&format!(
-        "/shared/p.jsonl (sha256 {}, 9 entries, quick mode, stages fig01,fig05)",
+        "/scratch/p.jsonl (sha256 {}, 9 entries, quick mode, stages fig01,fig05)",
         "ab".repeat(32)
     )));
     assert!(s.contains("# command: granchain slurm --plan p.jsonl\n"));
@@ -298,7 +298,7 @@ fn the_script_says_where_it_came_from_and_runs_each_task_s_entries() {
         format!("#SBATCH --time={}", sbatch::slurm_time(req.minutes)),
         format!("#SBATCH --mem={}M", req.mem_mib),
         "#SBATCH --cpus-per-task=1".into(),
-        "#SBATCH --output=/shared/p.logs/%A_%a.log".into(),
+        "#SBATCH --output=/scratch/p.logs/%A_%a.log".into(),
         "#SBATCH --partition=short".into(),
     ] {
         assert!(s.lines().any(|l| l == line), "no line {line:?} in\n{s}");
@@ -314,7 +314,7 @@ fn the_script_says_where_it_came_from_and_runs_each_task_s_entries() {
     assert!(last_directive < first_cmd);
     assert_eq!(script_tasks(&s), vec![vec![0], vec![1, 2, 5]]);
     assert!(s.contains(
-        "exec '/opt/it'\\''s/granchain' run --plan '/shared/p.jsonl' --cache '/shared/cache' --index \"${TASKS[$SLURM_ARRAY_TASK_ID]}\""
+        "exec '/opt/it'\\''s/granchain' run --plan '/scratch/p.jsonl' --cache '/scratch/cache' --index \"${TASKS[$SLURM_ARRAY_TASK_ID]}\""
     ));
     let plain = script_for(&tasks, None, None);
     assert!(plain.lines().any(|l| l == "#SBATCH --array=0-1"));

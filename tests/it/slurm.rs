@@ -119,6 +119,29 @@ fn slurm_command(conf: &Path, program: &str) -> Command {
     c
 }
 
+/// The node's hardware as `slurmd -C` detects it (CPUs, boards, sockets,
+/// cores, threads), so that the node is not drained for a mismatch on a
+/// machine with hyper-threads; RealMemory a little below the machine's.
+fn node_hardware() -> String {
+    let detected = Command::new(find("slurmd").unwrap())
+        .arg("-C")
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
+        .unwrap_or_default();
+    let first = detected.lines().next().unwrap_or("");
+    let fields: Vec<&str> = first
+        .split_whitespace()
+        .filter(|f| !f.starts_with("NodeName=") && !f.starts_with("RealMemory="))
+        .collect();
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let hw = if fields.iter().any(|f| f.starts_with("CPUs=")) {
+        fields.join(" ")
+    } else {
+        format!("CPUs={cpus}")
+    };
+    format!("{hw} RealMemory={}", real_memory_mib())
+}
+
 /// The one-node cluster: its folder, config, and the daemons it started.
 struct TestCluster {
     dir: PathBuf,
@@ -179,7 +202,7 @@ impl TestCluster {
              SelectTypeParameters=CR_Core\n\
              SchedulerType=sched/backfill\n\
              ReturnToService=2\n\
-             NodeName=granchainnode NodeAddr=127.0.0.1 CPUs={cpus} RealMemory={mem} State=UNKNOWN\n\
+             NodeName=granchainnode NodeAddr=127.0.0.1 {hardware} State=UNKNOWN\n\
              PartitionName=test Nodes=granchainnode Default=YES MaxTime=INFINITE State=UP\n",
             ctld = free_port(),
             slurmd = free_port(),
@@ -187,10 +210,7 @@ impl TestCluster {
             state = state.display(),
             spool = spool.display(),
             log = log.display(),
-            cpus = std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1),
-            mem = real_memory_mib(),
+            hardware = node_hardware(),
         );
         std::fs::write(&conf, text).unwrap();
         let mut c = TestCluster {
