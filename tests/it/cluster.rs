@@ -571,3 +571,39 @@ fn bad_cluster_input_is_a_named_error() {
     );
     let _ = std::fs::remove_dir_all(&root);
 }
+
+#[test]
+fn an_entry_that_fails_is_recorded_and_does_not_stop_the_others() {
+    let root = temp_root("cluster-fail");
+    let (path, plan) = write_tiny_plan(&root, "fig05");
+    let cache = Cache::new(&plan.header.cache);
+    // Entry 1's cache file cannot be written: a folder holds its name.
+    std::fs::create_dir_all(cache.path(&plan.entries[1].spec).join("x")).unwrap();
+    let out = granchain()
+        .args(["run", "--plan"])
+        .arg(&path)
+        .args(["--index", "0-2"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("error: 1 of 3 plan entries failed, first entry 1: cannot write"),
+        "{err}"
+    );
+    for i in [0, 2] {
+        assert!(matches!(
+            cache.lookup(&plan.entries[i].spec),
+            Lookup::Hit(_)
+        ));
+    }
+    let paths = PlanPaths::of(&path);
+    let s = run::read_status(&paths, 1).unwrap();
+    assert_eq!(s.outcome, run::Outcome::Failed);
+    assert!(s.error.unwrap().contains("cannot write"));
+    assert_eq!(
+        run::read_status(&paths, 2).unwrap().outcome,
+        run::Outcome::Simulated
+    );
+    let _ = std::fs::remove_dir_all(&root);
+}
