@@ -71,19 +71,34 @@ fn ensure_slurm() -> Result<(), String> {
         &["update", "-qq"][..],
         &["install", "-y", "-qq", "slurm-wlm"],
     ] {
-        let out = Command::new("apt-get")
-            .args(args)
-            .env("DEBIAN_FRONTEND", "noninteractive")
-            .output()
-            .map_err(|e| format!("cannot run apt-get: {e}"))?;
-        if !out.status.success() {
-            let err = String::from_utf8_lossy(&out.stderr);
-            return Err(format!("apt-get {} failed: {}", args.join(" "), err.trim()));
-        }
+        apt_get(args)?;
     }
     match PROGRAMS.iter().find(|p| find(p).is_none()) {
         Some(p) => Err(format!("slurm-wlm installed but {p} is not there")),
         None => Ok(()),
+    }
+}
+
+/// `apt-get args`, waiting for apt's locks: on a fresh machine another test
+/// (the LAMMPS cross-check) may be installing its package at the same time.
+fn apt_get(args: &[&str]) -> Result<(), String> {
+    let start = Instant::now();
+    loop {
+        let out = Command::new("apt-get")
+            .args(["-o", "DPkg::Lock::Timeout=300"])
+            .args(args)
+            .env("DEBIAN_FRONTEND", "noninteractive")
+            .output()
+            .map_err(|e| format!("cannot run apt-get: {e}"))?;
+        if out.status.success() {
+            return Ok(());
+        }
+        let err = String::from_utf8_lossy(&out.stderr);
+        let locked = err.contains("Could not get lock") || err.contains("Unable to lock");
+        if !locked || start.elapsed() > Duration::from_secs(300) {
+            return Err(format!("apt-get {} failed: {}", args.join(" "), err.trim()));
+        }
+        std::thread::sleep(Duration::from_secs(2));
     }
 }
 
