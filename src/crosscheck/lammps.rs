@@ -69,7 +69,10 @@ fn apt_get(args: &[&str]) -> Result<(), LammpsError> {
         c.arg("apt-get");
         c
     };
+    // Wait for apt's lock rather than fail: the Slurm test may be installing
+    // its own package at the same moment on a fresh machine.
     let out = cmd
+        .args(["-o", "DPkg::Lock::Timeout=300"])
         .args(args)
         .env("DEBIAN_FRONTEND", "noninteractive")
         .output()
