@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use super::events::Recorder;
 use super::law::{with_law, Law, WithLaw};
-use super::scheme::{AlignedBuf, Coeffs, StepContext, Window};
+use super::scheme::{AlignedBuf, Coeffs, StepContext, Uniform, Window};
 use super::spec::ForceLaw;
 use super::step::step;
 
@@ -42,7 +42,7 @@ impl WithLaw for Bare {
         let start = Instant::now();
         let mut s = 0.0;
         for index in 0..STEPS {
-            s += step::<L, false>(law, &StepContext::new(c, index), &mut win, &mut rec);
+            s += step::<L, Uniform, false>((law, Uniform), &StepContext::new(c, index), &mut win, &mut rec);
         }
         let secs = start.elapsed().as_secs_f64();
         std::hint::black_box(s);

@@ -1,12 +1,13 @@
-//! Events the kernels record while they step: contact openings, and each
-//! granule's first velocity minimum after its velocity peak. Both kernels
-//! detect them in the same arithmetic and hand each one to [`Recorder`], so the
-//! records are the same, in the same order, whichever kernel ran.
+//! Events the kernels record while they step: contact openings, each
+//! granule's first velocity peak, and its first velocity minimum after that
+//! peak. Both kernels detect them in the same arithmetic and hand each one to
+//! [`Recorder`], so the records are the same, in the same order, whichever
+//! kernel ran.
 
 use serde::{Deserialize, Serialize};
 
 use super::ftz::{add, div, mul, sub};
-use super::scheme::StepContext;
+use super::scheme::{Coeffs, HeteroArrays, StepContext};
 
 /// A contact opening: the overlap of contact (k, k+1) crossed from positive to
 /// zero or below inside step `step` (between t_{step-1} and t_step).
@@ -35,9 +36,22 @@ pub struct Minimum {
     pub v: f64,
 }
 
+/// A granule's first velocity peak: the velocity the pulse gives it and when
+/// (what the binary collision approximation predicts, `theory::bca`). Located
+/// inside the step by the parabola through the three synchronised velocities
+/// around the peak; the struck granule's is its initial velocity at t = 0.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Peak {
+    /// The granule, numbered from 1.
+    pub granule: usize,
+    pub t: f64,
+    pub v: f64,
+}
+
 /// What a contact looked like in the step that found it open: the overlap at
 /// the start of the step before (`d_prev`) and now (`d`), and the left
-/// granule's `w = v/q` and acceleration now.
+/// granule's `w = v/q` and net contact force now (its acceleration times its
+/// mass).
 #[derive(Clone, Copy, Debug)]
 pub struct Crossing {
     pub d_prev: f64,
@@ -55,13 +69,46 @@ pub struct Dip {
     pub w0: f64,
 }
 
-/// What a run's event recording saw (empty unless `RunSpec::record_events`).
+/// A granule's own factors of the step, which the events need: `q_k`, the
+/// friction rate `gamma_k / m_k` and `1 / m_k` (`None`: the uniform chain's
+/// unit mass, so that no multiplication changes its bits).
+#[derive(Clone, Copy, Debug)]
+pub struct Own {
+    pub q: f64,
+    pub rate: f64,
+    pub inv_mass: Option<f64>,
+}
+
+impl Own {
+    /// Granule k's factors: the run's coefficients for the uniform chain,
+    /// the arrays of a heterogeneous one.
+    #[inline(always)]
+    pub fn of(params: Option<&HeteroArrays>, c: &Coeffs, k: usize) -> Own {
+        match params {
+            None => Own {
+                q: c.q,
+                rate: c.gamma,
+                inv_mass: None,
+            },
+            Some(p) => Own {
+                q: p.q[k],
+                rate: p.rate[k],
+                inv_mass: Some(p.inv_mass[k]),
+            },
+        }
+    }
+}
+
+/// What a run's event recording saw (empty unless `RunSpec::record_events`
+/// or `RunSpec::record_peaks`).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Events {
     /// Every contact opening (re-openings included), in time order.
     pub openings: Vec<Opening>,
     /// Each granule's first velocity minimum after its peak, in time order.
     pub minima: Vec<Minimum>,
+    /// Each granule's first velocity peak, in time order.
+    pub peaks: Vec<Peak>,
 }
 
 /// What the event-recording kernels record, and the per-granule state they need
@@ -70,6 +117,7 @@ pub struct Events {
 pub struct Recorder {
     pub openings: Vec<Opening>,
     pub minima: Vec<Minimum>,
+    pub peaks: Vec<Peak>,
     /// `w` of the last two steps, per granule: `history[i & 1]` holds the value
     /// of step `i`, so a step reads the other array and overwrites the older one
     /// (one load and one store per tracked granule).
@@ -79,8 +127,10 @@ pub struct Recorder {
     seek_peak: Vec<u8>,
     /// ... or falling towards the first minimum after it. Neither: done.
     seek_min: Vec<u8>,
-    /// Whether minima are tracked at all.
+    /// Whether velocities are tracked at all (for minima or peaks) ...
     minima_on: bool,
+    /// ... and whether the peaks are recorded.
+    peaks_on: bool,
 }
 
 /// What one step records to, borrowed from the recorder once per step so that
@@ -100,12 +150,15 @@ pub struct Tracker<'a> {
     pub seek_peak: &'a mut [u8],
     pub seek_min: &'a mut [u8],
     pub minima: &'a mut Vec<Minimum>,
+    /// `None` when peaks are not recorded.
+    pub peaks: Option<&'a mut Vec<Peak>>,
 }
 
 impl Recorder {
     /// A recorder for a chain of `len` granules; `minima` turns on the
-    /// velocity-minimum tracking.
-    pub fn new(len: usize, minima: bool) -> Self {
+    /// velocity tracking and the minima, `peaks` the tracking and the peaks.
+    pub fn new(len: usize, minima: bool, peaks: bool) -> Self {
+        let minima = minima || peaks;
         let blocks = len.div_ceil(8);
         let history = if minima {
             [vec![0.0; len], vec![0.0; len]]
@@ -114,8 +167,10 @@ impl Recorder {
         };
         Recorder {
             minima_on: minima,
+            peaks_on: peaks,
             openings: Vec::new(),
             minima: Vec::new(),
+            peaks: Vec::new(),
             history,
             seek_peak: vec![if minima { 0xff } else { 0 }; blocks],
             seek_min: vec![0; blocks],
@@ -127,6 +182,7 @@ impl Recorder {
         Events {
             openings: self.openings,
             minima: self.minima,
+            peaks: self.peaks,
         }
     }
 
@@ -154,6 +210,11 @@ impl Recorder {
             seek_peak: &mut self.seek_peak,
             seek_min: &mut self.seek_min,
             minima: &mut self.minima,
+            peaks: if self.peaks_on {
+                Some(&mut self.peaks)
+            } else {
+                None
+            },
         };
         StepEvents {
             openings: &mut self.openings,
@@ -163,64 +224,99 @@ impl Recorder {
 }
 
 impl Tracker<'_> {
-    /// One granule's step: `w` is its `w = v/q` now.
+    /// One granule's step: `w` is its `w = v/q` now, `q` its `q_k`.
     #[inline(always)]
-    pub fn track(&mut self, k: usize, w: f64, ctx: &StepContext) {
+    pub fn track(&mut self, k: usize, w: f64, q: f64, ctx: &StepContext) {
         let (w1, w2) = (self.last[k], self.older[k]);
         let (b, bit) = (k >> 3, 1u8 << (k & 7));
         if self.seek_peak[b] & bit != 0 {
             if w < w1 {
                 self.seek_peak[b] &= !bit;
                 self.seek_min[b] |= bit;
+                if let Some(peaks) = self.peaks.as_mut() {
+                    peaks.push(peak(k, Dip { w2, w1, w0: w }, q, ctx));
+                }
             }
         } else if self.seek_min[b] & bit != 0 && w > w1 {
             self.seek_min[b] &= !bit;
-            self.minima.push(vertex(k, Dip { w2, w1, w0: w }, ctx));
+            self.minima.push(vertex(k, Dip { w2, w1, w0: w }, q, ctx));
         }
         self.older[k] = w;
     }
 }
 
-/// The minimum of granule `k` (0-based) inside the last step, from the
-/// parabola through its last three values. (Flush-to-zero arithmetic, as the
-/// front of the window: events there involve the smallest doubles.)
-#[cold]
-#[inline(never)]
-pub fn vertex(k: usize, dip: Dip, ctx: &StepContext) -> Minimum {
-    let c = &ctx.coeffs;
+/// The time (from the start of the step before last, in steps) and value of
+/// the extremum of the parabola through the three values of `dip`, if it
+/// curves the way `curves` accepts; the middle value and 0 otherwise.
+#[inline(always)]
+fn parabola(dip: Dip, curves: fn(f64) -> bool) -> (f64, f64) {
     let Dip {
         w2: y0,
         w1: y1,
         w0: y2,
     } = dip;
     let curv = add(sub(y0, mul(2.0, y1)), y2);
-    let (delta, y) = if curv > 0.0 {
+    if curves(curv) {
         let d = div(sub(y0, y2), mul(2.0, curv));
         let rise = sub(y2, y0);
         (d, sub(y1, div(mul(rise, rise), mul(8.0, curv))))
     } else {
         (0.0, y1)
-    };
-    Minimum {
-        granule: k + 1,
-        t: add(sub(ctx.t, c.h), mul(delta, c.h)),
-        v: mul(c.q, y),
     }
 }
 
-/// The opening of contact (k, k+1) (k 0-based) found in this step
-/// (flush-to-zero arithmetic, as [`vertex`]).
+/// The minimum of granule `k` (0-based) inside the last step, from the
+/// parabola through its last three values; `q` is the granule's `q_k`.
+/// (Flush-to-zero arithmetic, as the front of the window: events there
+/// involve the smallest doubles.)
 #[cold]
 #[inline(never)]
-pub fn opening(k: usize, cross: Crossing, ctx: &StepContext) -> Opening {
+pub fn vertex(k: usize, dip: Dip, q: f64, ctx: &StepContext) -> Minimum {
+    let c = &ctx.coeffs;
+    let (delta, y) = parabola(dip, |curv| curv > 0.0);
+    Minimum {
+        granule: k + 1,
+        t: add(sub(ctx.t, c.h), mul(delta, c.h)),
+        v: mul(q, y),
+    }
+}
+
+/// The peak of granule `k` (0-based) inside the last step, as [`vertex`]
+/// locates a minimum. A peak found in step 1 is the struck granule's initial
+/// velocity at t = 0 (the value before it is no earlier velocity of the run).
+#[cold]
+#[inline(never)]
+pub fn peak(k: usize, dip: Dip, q: f64, ctx: &StepContext) -> Peak {
+    let c = &ctx.coeffs;
+    let (delta, y) = if ctx.index == 1 {
+        (0.0, dip.w1)
+    } else {
+        parabola(dip, |curv| curv < 0.0)
+    };
+    Peak {
+        granule: k + 1,
+        t: add(sub(ctx.t, c.h), mul(delta, c.h)),
+        v: mul(q, y),
+    }
+}
+
+/// The opening of contact (k, k+1) (k 0-based) found in this step, `own` the
+/// left granule's factors (flush-to-zero arithmetic, as [`vertex`]).
+#[cold]
+#[inline(never)]
+pub fn opening(k: usize, cross: Crossing, own: Own, ctx: &StepContext) -> Opening {
     let c = &ctx.coeffs;
     let Crossing { d_prev, d, w, a } = cross;
     let theta = div(d_prev, sub(d_prev, d));
-    let v_n = mul(c.q, w);
+    let v_n = mul(own.q, w);
+    let acceleration = match own.inv_mass {
+        None => a,
+        Some(im) => mul(im, a),
+    };
     // Back from t_n to the crossing with the synchronised velocity and the full
     // acceleration at t_n: an O(h^2) error, as the scheme's own.
     let back = mul(sub(1.0, theta), c.h);
-    let v = sub(v_n, mul(back, sub(a, mul(c.gamma, v_n))));
+    let v = sub(v_n, mul(back, sub(acceleration, mul(own.rate, v_n))));
     Opening {
         granule: k + 1,
         step: ctx.index,

@@ -4,17 +4,23 @@
 //! granules ahead of the disturbance exactly, and hands synchronised views to
 //! observers at stop steps. What the records mean is left to `analysis/`.
 //!
-//! Layout: `spec` (what a run is), `law` (force laws), `scheme` (the step's
+//! Layout: `spec` (what a run is), `makeup` (the chain's masses, prefactors
+//! and friction coefficients), `law` (force laws), `scheme` (the step's
 //! arithmetic, shared by both kernels), `ftz` (flush-to-zero arithmetic for
 //! the front of the window), `kernel` and `simd` (the portable and the AVX-512
-//! kernel), `step` (which of them runs), `events` (openings and minima),
-//! `observe` (observers and the trace), this file (the driver).
+//! kernel), `step` (which of them runs), `events` (openings, peaks and
+//! minima), `observe` (observers and the trace), this file (the driver).
+//!
+//! The uniform chain (the paper's) runs the kernels' uniform path, which
+//! reads no per-granule parameters; any other make-up runs their
+//! heterogeneous path (`scheme::Granules`).
 
 pub mod bench;
 mod events;
 pub mod ftz;
 mod kernel;
 pub mod law;
+pub mod makeup;
 pub mod observe;
 mod scheme;
 mod simd;
@@ -23,7 +29,8 @@ mod step;
 #[cfg(test)]
 mod tests;
 
-pub use events::{Events, Minimum, Opening};
+pub use events::{Events, Minimum, Opening, Peak};
+pub use makeup::{ChainArrays, ChainMakeup, Direction, FrictionProfile, MassProfile};
 pub use observe::{
     EnergySeries, Observer, RunStats, Sample, Snapshot, Snapshots, Totals, Trace, View,
 };
@@ -32,7 +39,9 @@ pub use step::has_avx512;
 
 use events::Recorder;
 use law::{with_law, Law, WithLaw};
-use scheme::{synchronise, AlignedBuf, Coeffs, StepContext, Synced, Window};
+use scheme::{
+    synchronise, AlignedBuf, Coeffs, Granules, HeteroArrays, StepContext, Synced, Uniform, Window,
+};
 
 /// Called at stops with (steps done, steps in all).
 pub type Progress<'a> = &'a (dyn Fn(u64, u64) + Sync);
@@ -67,12 +76,16 @@ fn simulate_valid(spec: &RunSpec, progress: Option<Progress>) -> Result<Trace, S
         let mut obs: [&mut dyn Observer; 2] = [&mut energy, &mut snaps];
         run_unvalidated(spec, &mut obs, &extra, progress)?
     };
+    // The recorder tracks velocities for peaks or minima alike and records
+    // openings whenever it runs: keep what the spec asks for.
+    let minima = keep(spec.record_events && spec.record_minima, events.minima);
     Ok(Trace {
         spec: spec.clone(),
         samples: energy.samples,
         snapshots: snaps.snapshots,
-        openings: events.openings,
-        minima: events.minima,
+        openings: keep(spec.record_events, events.openings),
+        minima,
+        peaks: keep(spec.record_peaks, events.peaks),
         stats,
     })
 }
@@ -80,7 +93,7 @@ fn simulate_valid(spec: &RunSpec, progress: Option<Progress>) -> Result<Trace, S
 /// Run `spec`, calling every observer at each stop: every `sample_interval`
 /// (flagged `is_sample`), at t = 0 and t_end, and at the steps in `extra_stops`.
 /// Returns the work counts and the events recorded (empty unless
-/// `spec.record_events`).
+/// `spec.record_events` or `spec.record_peaks`).
 pub fn run(
     spec: &RunSpec,
     observers: &mut [&mut dyn Observer],
@@ -117,11 +130,36 @@ struct Drive<'a, 'b> {
 impl WithLaw for Drive<'_, '_> {
     type Output = Result<(RunStats, Events), SimError>;
     fn call<L: Law>(self, law: L) -> Self::Output {
-        if self.spec.record_events {
-            drive::<L, true>(law, self)
-        } else {
-            drive::<L, false>(law, self)
+        let spec = self.spec;
+        let events = spec.record_events || spec.record_peaks;
+        if spec.chain.is_uniform() {
+            return with_events(events, (law, Uniform), self);
         }
+        let arrays = spec.chain_arrays();
+        let params = HeteroArrays::new(&arrays, spec.dt);
+        with_events(events, (law, &params), self)
+    }
+}
+
+/// `v` if `on`, else nothing.
+fn keep<T>(on: bool, v: Vec<T>) -> Vec<T> {
+    if on {
+        v
+    } else {
+        Vec::new()
+    }
+}
+
+/// [`drive`] with events recorded or not.
+fn with_events<L: Law, G: Granules>(
+    events: bool,
+    lc: (L, G),
+    run: Drive,
+) -> Result<(RunStats, Events), SimError> {
+    if events {
+        drive::<L, G, true>(lc, run)
+    } else {
+        drive::<L, G, false>(lc, run)
     }
 }
 
@@ -140,22 +178,23 @@ fn stop_steps(spec: &RunSpec, extra: &[u64]) -> (Vec<u64>, u64) {
 
 /// The chain's state over a run: positions `x_n` and half-step velocities
 /// `u_{n-1/2}`, cache-line aligned, and the last granule reached.
-struct Chain {
+struct State {
     x: AlignedBuf,
     u: AlignedBuf,
     end: usize,
 }
 
-impl Chain {
-    fn new(spec: &RunSpec, c: &Coeffs) -> Self {
+impl State {
+    fn new<G: Granules>(spec: &RunSpec, c: &Coeffs, chain: &G) -> Self {
         let len = spec.granules();
         let x = AlignedBuf::zeros(len);
         let mut u = AlignedBuf::zeros(len);
         let struck = spec.struck - 1;
         // Virtual u_{-1/2} chosen so that synchronising at t = 0 gives v0: no contact
         // is compressed at t = 0, so a_0 = 0 and v_0 = q u_{-1/2}.
-        u.as_mut_slice()[struck] = spec.v0 / c.q;
-        Chain {
+        let q = chain.params().map_or(c.q, |p| p.q[struck]);
+        u.as_mut_slice()[struck] = spec.v0 / q;
+        State {
             x,
             u,
             end: (struck + 1).min(len - 1),
@@ -176,10 +215,16 @@ struct Account {
 }
 
 impl Account {
-    fn new(c: &Coeffs) -> Self {
+    /// A heterogeneous chain's sums of `w^2` carry the per-granule shares
+    /// already (`scheme::HeteroArrays`), so their factors here are 1.
+    fn new<G: Granules>(c: &Coeffs, chain: &G) -> Self {
+        let (full_step_loss, half_step_loss) = match chain.params() {
+            None => (0.5 * (1.0 - c.q2 * c.q2), 0.5 * (1.0 - c.q2)),
+            Some(_) => (1.0, 1.0),
+        };
         Account {
-            full_step_loss: 0.5 * (1.0 - c.q2 * c.q2),
-            half_step_loss: 0.5 * (1.0 - c.q2),
+            full_step_loss,
+            half_step_loss,
             dissipated_steps: 0.0,
             s0: None,
             particle_steps: 0,
@@ -195,32 +240,37 @@ impl Account {
     }
 }
 
-fn drive<L: Law, const EVENTS: bool>(law: L, run: Drive) -> Result<(RunStats, Events), SimError> {
+fn drive<L: Law, G: Granules, const EVENTS: bool>(
+    lc: (L, G),
+    run: Drive,
+) -> Result<(RunStats, Events), SimError> {
     let spec = run.spec;
     let c = Coeffs::new(spec.dt, spec.gamma);
     let len = spec.granules();
-    let mut chain = Chain::new(spec, &c);
+    let mut state = State::new(spec, &c, &lc.1);
     let mut rec = if EVENTS {
-        Recorder::new(len, spec.record_minima)
+        let minima = spec.record_events && spec.record_minima;
+        Recorder::new(len, minima, spec.record_peaks)
     } else {
         Recorder::default()
     };
-    let mut account = Account::new(&c);
+    let mut account = Account::new(&c, &lc.1);
     let mut synced = Synced::zeros(len);
     let (stops, stride) = stop_steps(spec, run.extra_stops);
     let total = spec.steps();
     let mut cur = 0u64;
     for &stop in &stops {
-        advance::<L, EVENTS>(law, &c, &mut chain, cur..stop, &mut rec, &mut account)?;
+        let steps = cur..stop;
+        advance::<L, G, EVENTS>(lc, &c, &mut state, steps, (&mut rec, &mut account))?;
         cur = stop;
-        let (x, u) = (chain.x.as_slice(), chain.u.as_slice());
-        let (s_n, totals) = synchronise(law, &c, (x, u), chain.end, &mut synced);
+        let (x, u) = (state.x.as_slice(), state.u.as_slice());
+        let (s_n, totals) = synchronise(lc, &c, (x, u), state.end, &mut synced);
         let view = View {
             step: cur,
             t: cur as f64 * spec.dt,
             x,
             v: &synced.v,
-            end: chain.end,
+            end: state.end,
             contact_energy: &synced.contact,
             kinetic_energy: &synced.kinetic,
             dissipated: account.dissipated(s_n),
@@ -237,7 +287,7 @@ fn drive<L: Law, const EVENTS: bool>(law: L, run: Drive) -> Result<(RunStats, Ev
     let stats = RunStats {
         steps: total,
         particle_steps: account.particle_steps,
-        reached: chain.end + 1,
+        reached: state.end + 1,
     };
     Ok((stats, rec.into_events()))
 }
@@ -245,19 +295,18 @@ fn drive<L: Law, const EVENTS: bool>(law: L, run: Drive) -> Result<(RunStats, Ev
 /// Steps `steps` (indices `n`, each from `t_n` to `t_{n+1}`), growing the
 /// window as the disturbance reaches further; stops at a non-finite state or a
 /// disturbance at the far end.
-fn advance<L: Law, const EVENTS: bool>(
-    law: L,
+fn advance<L: Law, G: Granules, const EVENTS: bool>(
+    lc: (L, G),
     c: &Coeffs,
-    chain: &mut Chain,
+    state: &mut State,
     steps: std::ops::Range<u64>,
-    rec: &mut Recorder,
-    account: &mut Account,
+    (rec, account): (&mut Recorder, &mut Account),
 ) -> Result<(), SimError> {
-    let mut win = Window::new(chain.x.as_mut_slice(), chain.u.as_mut_slice(), chain.end);
+    let mut win = Window::new(state.x.as_mut_slice(), state.u.as_mut_slice(), state.end);
     let len = win.x.len();
     for index in steps {
         let ctx = StepContext::new(*c, index);
-        let s = step::step::<L, EVENTS>(law, &ctx, &mut win, rec);
+        let s = step::step::<L, G, EVENTS>(lc, &ctx, &mut win, rec);
         let (done, t) = (index + 1, (index + 1) as f64 * c.h);
         if !s.is_finite() {
             let granule = first_non_finite(win.x, win.u) + 1;
@@ -280,7 +329,7 @@ fn advance<L: Law, const EVENTS: bool>(
             win.end += 1;
         }
     }
-    chain.end = win.end;
+    state.end = win.end;
     Ok(())
 }
 

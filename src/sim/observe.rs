@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::events::{Minimum, Opening};
+use super::events::{Minimum, Opening, Peak};
 use super::spec::RunSpec;
 
 /// A synchronised view of the chain at time `t`: positions and velocities at
@@ -257,5 +257,8 @@ pub struct Trace {
     pub openings: Vec<Opening>,
     /// Each granule's first velocity minimum after its peak, in time order.
     pub minima: Vec<Minimum>,
+    /// Each granule's first velocity peak, in time order (`record_peaks`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub peaks: Vec<Peak>,
     pub stats: RunStats,
 }

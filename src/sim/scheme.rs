@@ -38,9 +38,10 @@
 //! smallest normal arise only at the last two granules of the window; the 124
 //! figure runs give the same bits as under the processor's mode.)
 
-use super::events::{opening, Crossing, StepEvents};
+use super::events::{opening, Crossing, Own, StepEvents};
 use super::ftz::{self, add, mul};
 use super::law::Law;
+use super::makeup::ChainArrays;
 use super::observe::Totals;
 
 /// Granules per block of the kernels: one AVX-512 register of doubles.
@@ -115,13 +116,130 @@ impl StepContext {
     }
 }
 
+/// The per-granule factors of a heterogeneous chain's step (masses `m_k`,
+/// contact prefactors `a_k`, friction coefficients `gamma_k`), formed once per
+/// run. With them the leapfrog step of granule k is
+///
+/// ```text
+/// F_k = a_k g(d_k)                       (contact (k, k+1))
+/// w   = u + h/(2 m_k) (F_{k-1} - F_k)
+/// u'  = q_k^2 w + h/(2 m_k) (F_{k-1} - F_k),   q_k = e^{-gamma_k h / (2 m_k)}
+/// x' += h u'
+/// ```
+///
+/// and the step removes the kinetic energy `m_k (1 - q_k^4)/2 w^2`. With
+/// every m_k = a_k = 1 and gamma_k = gamma these are the uniform chain's
+/// operations, bit for bit. The first four arrays are read by every step
+/// (aligned, for the vector kernel's blocks), the rest only at observation
+/// times and events.
+pub struct HeteroArrays {
+    /// `h / (2 m_k)`.
+    pub half_h_over_mass: AlignedBuf,
+    /// `a_k` of contact (k, k+1); 0 for the last granule, which has none.
+    pub prefactor: AlignedBuf,
+    /// `q_k^2 = e^{-gamma_k h / m_k}`.
+    pub q2: AlignedBuf,
+    /// `m_k (1 - q_k^4) / 2`: the share of `w^2` a step's damping removes.
+    pub step_loss: AlignedBuf,
+    /// `q_k`.
+    pub q: Vec<f64>,
+    pub mass: Vec<f64>,
+    pub inv_mass: Vec<f64>,
+    /// The friction rate `gamma_k / m_k`.
+    pub rate: Vec<f64>,
+    /// `m_k (1 - q_k^2) / 2`: the share of `w^2` one half-damping removes.
+    pub half_loss: Vec<f64>,
+}
+
+impl HeteroArrays {
+    /// The factors of the chain `arrays` at time step `h`, computed as the
+    /// uniform chain's coefficients are (`Coeffs::new`).
+    pub fn new(arrays: &ChainArrays, h: f64) -> Self {
+        let len = arrays.masses.len();
+        let half_h = 0.5 * h;
+        let mut hh_m = AlignedBuf::zeros(len);
+        let mut pre = AlignedBuf::zeros(len);
+        let mut q2 = AlignedBuf::zeros(len);
+        let mut loss = AlignedBuf::zeros(len);
+        let mut out = HeteroArrays {
+            half_h_over_mass: AlignedBuf::zeros(0),
+            prefactor: AlignedBuf::zeros(0),
+            q2: AlignedBuf::zeros(0),
+            step_loss: AlignedBuf::zeros(0),
+            q: Vec::with_capacity(len),
+            mass: arrays.masses.clone(),
+            inv_mass: Vec::with_capacity(len),
+            rate: Vec::with_capacity(len),
+            half_loss: Vec::with_capacity(len),
+        };
+        pre.as_mut_slice()[..len - 1].copy_from_slice(&arrays.prefactors);
+        for (k, (&m, &gamma)) in arrays.masses.iter().zip(&arrays.gammas).enumerate() {
+            let rate = gamma / m;
+            let q = (-0.5 * rate * h).exp();
+            let qq = q * q;
+            hh_m.as_mut_slice()[k] = half_h / m;
+            q2.as_mut_slice()[k] = qq;
+            loss.as_mut_slice()[k] = 0.5 * (1.0 - qq * qq) * m;
+            out.q.push(q);
+            out.inv_mass.push(1.0 / m);
+            out.rate.push(rate);
+            out.half_loss.push(0.5 * (1.0 - qq) * m);
+        }
+        out.half_h_over_mass = hh_m;
+        out.prefactor = pre;
+        out.q2 = q2;
+        out.step_loss = loss;
+        out
+    }
+
+    /// The number of granules.
+    pub fn granules(&self) -> usize {
+        self.mass.len()
+    }
+}
+
+/// `N` values of `buf` from index `k`.
+#[inline(always)]
+pub fn lanes_of<const N: usize>(buf: &AlignedBuf, k: usize) -> [f64; N] {
+    buf.as_slice()[k..k + N].try_into().expect("block")
+}
+
+/// The chain's per-granule parameters as a step reads them: [`Uniform`],
+/// the paper's chain, which reads none and computes exactly the operations
+/// it always did, or `&HeteroArrays`. Every use asks `params()`, whose answer
+/// is known at compile time for either type, so each kernel is compiled once
+/// for each without a branch in its loops.
+pub trait Granules: Copy + Send + Sync {
+    /// Whether this is `&HeteroArrays` (for the vector kernel's loads).
+    const HETERO: bool;
+    fn params(&self) -> Option<&HeteroArrays>;
+}
+
+/// The uniform chain: unit masses and prefactors, one friction coefficient.
+#[derive(Clone, Copy, Debug)]
+pub struct Uniform;
+
+impl Granules for Uniform {
+    const HETERO: bool = false;
+    #[inline(always)]
+    fn params(&self) -> Option<&HeteroArrays> {
+        None
+    }
+}
+
+impl Granules for &HeteroArrays {
+    const HETERO: bool = true;
+    #[inline(always)]
+    fn params(&self) -> Option<&HeteroArrays> {
+        Some(self)
+    }
+}
+
 /// The state a step updates: positions `x_n` and half-step velocities
 /// `u_{n-1/2}` of the whole chain, of which only granules `0..=end` (0-based)
 /// may be away from rest. Granules beyond `end` are at rest at x = 0 and stay
-/// exactly so. (The per-granule parameters of a heterogeneous chain, masses,
-/// contact prefactors or friction, would join the window as arrays beside `x`
-/// and `u`, read by `granule` and the kernels' blocks; the step context stays
-/// what all granules share.)
+/// exactly so. (A heterogeneous chain's per-granule factors are read beside
+/// them, [`HeteroArrays`]; the step context stays what all granules share.)
 pub struct Window<'a> {
     pub x: &'a mut [f64],
     pub u: &'a mut [f64],
@@ -142,6 +260,19 @@ impl<'a> Window<'a> {
             self.u.len() == self.x.len() && self.end < self.x.len(),
             "kernel: window out of range"
         );
+    }
+
+    /// [`Window::check`], and that a heterogeneous chain's factors are this
+    /// chain's.
+    #[inline]
+    pub fn check_with<G: Granules>(&self, chain: &G) {
+        self.check();
+        if let Some(p) = chain.params() {
+            assert!(
+                p.granules() == self.x.len(),
+                "kernel: chain parameters of another chain"
+            );
+        }
     }
 
     /// Whether the last granule of the window has left rest (so the window must
@@ -262,39 +393,74 @@ fn at_front(k: usize, end: usize) -> bool {
     k + FRONT > end
 }
 
+/// `f * x` in arithmetic `A`, or `x` itself for the uniform chain's unit
+/// factor (`None`), which is thus never multiplied.
+#[inline(always)]
+fn times<A: Arith>(f: Option<f64>, x: f64) -> f64 {
+    match f {
+        None => x,
+        Some(f) => A::mul(f, x),
+    }
+}
+
+/// 2^-450: a heterogeneous chain's `w^2` enters its weighted sums only from
+/// here on, so that the product with a weight (at least 2^-100, which
+/// `gamma_k h` exceeds in any run of interest) stays normal. A smaller
+/// `w^2` (below 2^-900) never changes a sum that holds the pulse's energy.
+pub const WEIGHTED_SQUARE_MIN: f64 = f64::from_bits((1023 - 450) << 52);
+
+/// `weight * w^2`, for `|w| >= 2^-450` (see [`WEIGHTED_SQUARE_MIN`]), else 0.
+#[inline(always)]
+pub fn weighted_square(weight: f64, w: f64) -> f64 {
+    let v = ftz::above(w, WEIGHTED_SQUARE_MIN);
+    weight * (v * v)
+}
+
+/// A granule's step factors: `h/(2 m_k)` and `q_k^2`.
+#[inline(always)]
+fn kick_and_damping<G: Granules>(chain: &G, c: &Coeffs, k: usize) -> (f64, f64) {
+    match chain.params() {
+        None => (c.half_h, c.q2),
+        Some(p) => (p.half_h_over_mass.as_slice()[k], p.q2.as_slice()[k]),
+    }
+}
+
 /// One granule `k` of a step after the blocks, in arithmetic `A`: updates
 /// `u[k]`, `x[k]`, records its events, and returns its contact's force and `w`.
 #[inline(always)]
-fn granule<A: Arith, L: Law, const EVENTS: bool>(
-    law: L,
+fn granule<A: Arith, L: Law, G: Granules, const EVENTS: bool>(
+    (law, chain): (L, G),
     ctx: &StepContext,
     (x, u): (&mut [f64], &mut [f64]),
     (k, g_prev): (usize, f64),
     ev: &mut StepEvents,
 ) -> (f64, f64) {
     let c = &ctx.coeffs;
+    let p = chain.params();
     let (d, g) = if k + 1 < x.len() {
         let d = A::sub(x[k], x[k + 1]);
-        (d, A::force(law, d))
+        let a_k = p.map(|p| p.prefactor.as_slice()[k]);
+        (d, times::<A>(a_k, A::force(law, d)))
     } else {
         (0.0, 0.0)
     };
     let a = A::sub(g_prev, g);
-    let ha = A::mul(c.half_h, a);
+    let (half_h, q2) = kick_and_damping(&chain, c, k);
+    let ha = A::mul(half_h, a);
     let w = A::add(u[k], ha);
     if EVENTS && k + 1 < x.len() {
         let d_prev = A::sub(d, A::mul(c.h, A::sub(u[k], u[k + 1])));
         if d_prev > 0.0 && d <= 0.0 {
             let cross = Crossing { d_prev, d, w, a };
-            ev.openings.push(opening(k, cross, ctx));
+            ev.openings.push(opening(k, cross, Own::of(p, c, k), ctx));
         }
     }
     if EVENTS {
         if let Some(t) = ev.tracker.as_mut() {
-            t.track(k, w, ctx);
+            t.track(k, w, Own::of(p, c, k).q, ctx);
         }
     }
-    let un = A::add(A::mul(c.q2, w), ha);
+    let un = A::add(A::mul(q2, w), ha);
     u[k] = un;
     x[k] = A::add(x[k], A::mul(c.h, un));
     (g, w)
@@ -302,13 +468,14 @@ fn granule<A: Arith, L: Law, const EVENTS: bool>(
 
 /// Granules `carry.k..=end` one by one, after the last block: plain arithmetic,
 /// then flush-to-zero for the last [`FRONT`]. Shared by both kernels, so both
-/// end a step identically. `acc` holds the blocks' `sum w^2` per lane; returns
-/// the step's `sum w^2`. Its order is fixed: lane `j` sums the granules
-/// `8i + j` of every whole block of eight in the window, then the lanes are
-/// added in order, then the granules after the last whole block.
+/// end a step identically. `acc` holds the blocks' `sum w^2` per lane (with a
+/// heterogeneous chain's weights `m_k (1 - q_k^4)/2`); returns the step's
+/// sum. Its order is fixed: lane `j` sums the granules `8i + j` of every whole
+/// block of eight in the window, then the lanes are added in order, then the
+/// granules after the last whole block.
 #[inline(always)]
-pub fn scalar_tail<L: Law, const EVENTS: bool>(
-    law: L,
+pub fn scalar_tail<L: Law, G: Granules, const EVENTS: bool>(
+    (law, chain): (L, G),
     ctx: &StepContext,
     win: &mut Window,
     (carry, mut acc): (Carry, [f64; B]),
@@ -321,14 +488,18 @@ pub fn scalar_tail<L: Law, const EVENTS: bool>(
     while k <= end {
         let xu = (&mut *win.x, &mut *win.u);
         let (g, w) = if at_front(k, end) {
-            granule::<Ftz, L, EVENTS>(law, ctx, xu, (k, g_prev), ev)
+            granule::<Ftz, L, G, EVENTS>((law, chain), ctx, xu, (k, g_prev), ev)
         } else {
-            granule::<Plain, L, EVENTS>(law, ctx, xu, (k, g_prev), ev)
+            granule::<Plain, L, G, EVENTS>((law, chain), ctx, xu, (k, g_prev), ev)
+        };
+        let ww = match chain.params() {
+            None => ftz::square(w),
+            Some(p) => weighted_square(p.step_loss.as_slice()[k], w),
         };
         if k < whole_blocks {
-            acc[k % B] += ftz::square(w);
+            acc[k % B] += ww;
         } else {
-            tail += ftz::square(w);
+            tail += ww;
         }
         g_prev = g;
         k += 1;
@@ -350,9 +521,10 @@ pub struct Synced {
     pub v: Vec<f64>,
     /// Energy of contact (k, k+1); 0 for the last granule, which has none.
     pub contact: Vec<f64>,
-    /// Kinetic energy `v^2 / 2`.
+    /// Kinetic energy `m v^2 / 2`.
     pub kinetic: Vec<f64>,
-    /// `w^2`, for the friction work.
+    /// `w^2` (with a heterogeneous chain's weights `m_k (1 - q_k^2)/2`), for
+    /// the friction work.
     w2: Vec<f64>,
 }
 
@@ -372,9 +544,10 @@ impl Synced {
 /// `out`; then forms the sums the standard observers need, each in granule
 /// order from the first granule (so in the bits a pass per sum gives). The
 /// front of the window is synchronised in flush-to-zero arithmetic, as the
-/// step takes it. Returns `sum w^2` (for the friction work) and the sums.
-pub fn synchronise<L: Law>(
-    law: L,
+/// step takes it. Returns `sum w^2` (for the friction work; weighted for a
+/// heterogeneous chain, see [`Synced`]) and the sums.
+pub fn synchronise<L: Law, G: Granules>(
+    (law, chain): (L, G),
     c: &Coeffs,
     (x, u): (&[f64], &[f64]),
     end: usize,
@@ -384,31 +557,31 @@ pub fn synchronise<L: Law>(
     if super::step::has_avx512() {
         // SAFETY: the CPU has the features; the code is the same, only the
         // compiler's choice of vector instructions differs (never fused).
-        unsafe { synchronise_avx512(law, c, (x, u), end, out) };
-        return sums(out, end);
+        unsafe { synchronise_avx512((law, chain), c, (x, u), end, out) };
+        return sums(&chain, out, end);
     }
-    synchronise_granules(law, c, (x, u), end, out);
-    sums(out, end)
+    synchronise_granules((law, chain), c, (x, u), end, out);
+    sums(&chain, out, end)
 }
 
 /// [`synchronise_granules`] compiled for AVX-512.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq")]
-unsafe fn synchronise_avx512<L: Law>(
-    law: L,
+unsafe fn synchronise_avx512<L: Law, G: Granules>(
+    lc: (L, G),
     c: &Coeffs,
     xu: (&[f64], &[f64]),
     end: usize,
     out: &mut Synced,
 ) {
-    synchronise_granules(law, c, xu, end, out)
+    synchronise_granules(lc, c, xu, end, out)
 }
 
 /// The per-granule part of [`synchronise`]: blocks behind the front, then the
 /// front in flush-to-zero arithmetic.
 #[inline(always)]
-fn synchronise_granules<L: Law>(
-    law: L,
+fn synchronise_granules<L: Law, G: Granules>(
+    lc: (L, G),
     c: &Coeffs,
     (x, u): (&[f64], &[f64]),
     end: usize,
@@ -417,14 +590,17 @@ fn synchronise_granules<L: Law>(
     let mut g_prev = 0.0;
     let mut k = 0;
     while behind_front(k, end) {
-        g_prev = synchronise_block(law, c, (x, u), k, g_prev, out);
+        g_prev = match lc.1.params() {
+            None => synchronise_block(lc.0, c, (x, u), k, g_prev, out),
+            Some(p) => synchronise_block_hetero(lc.0, p, (x, u), k, g_prev, out),
+        };
         k += B;
     }
     while k <= end {
         g_prev = if at_front(k, end) {
-            synchronise_granule::<Ftz, L>(law, c, (x, u), (k, g_prev), out)
+            synchronise_granule::<Ftz, L, G>(lc, c, (x, u), (k, g_prev), out)
         } else {
-            synchronise_granule::<Plain, L>(law, c, (x, u), (k, g_prev), out)
+            synchronise_granule::<Plain, L, G>(lc, c, (x, u), (k, g_prev), out)
         };
         k += 1;
     }
@@ -433,24 +609,31 @@ fn synchronise_granules<L: Law>(
 /// Granule `k` after the blocks, in arithmetic `A`; returns its contact's
 /// force.
 #[inline(always)]
-fn synchronise_granule<A: Arith, L: Law>(
-    law: L,
+fn synchronise_granule<A: Arith, L: Law, G: Granules>(
+    (law, chain): (L, G),
     c: &Coeffs,
     (x, u): (&[f64], &[f64]),
     (k, g_prev): (usize, f64),
     out: &mut Synced,
 ) -> f64 {
+    let p = chain.params();
     let (g, e) = if k + 1 < x.len() {
         let d = A::sub(x[k], x[k + 1]);
-        (A::force(law, d), A::potential(law, d))
+        let a_k = p.map(|p| p.prefactor.as_slice()[k]);
+        let (g, e) = (A::force(law, d), A::potential(law, d));
+        (times::<A>(a_k, g), times::<A>(a_k, e))
     } else {
         (0.0, 0.0)
     };
-    let w = A::add(u[k], A::mul(c.half_h, A::sub(g_prev, g)));
-    let v = A::mul(c.q, w);
+    let (half_h, _) = kick_and_damping(&chain, c, k);
+    let w = A::add(u[k], A::mul(half_h, A::sub(g_prev, g)));
+    let v = A::mul(Own::of(p, c, k).q, w);
     (out.v[k], out.contact[k]) = (v, e);
-    out.kinetic[k] = A::kinetic(v);
-    out.w2[k] = ftz::square(w);
+    out.kinetic[k] = times::<A>(p.map(|p| p.mass[k]), A::kinetic(v));
+    out.w2[k] = match p {
+        None => ftz::square(w),
+        Some(p) => weighted_square(p.half_loss[k], w),
+    };
     g
 }
 
@@ -488,8 +671,46 @@ fn synchronise_block<L: Law>(
     g[B - 1]
 }
 
-/// The sums over granules `0..=end` of what [`synchronise`] wrote.
-fn sums(out: &Synced, end: usize) -> (f64, Totals) {
+/// [`synchronise_block`] for a heterogeneous chain: the forces scaled by
+/// the prefactors, the kicks by the masses, `q_k` per granule, and the
+/// energies weighted (`a_k` for the contacts, `m_k` for the kinetic energy,
+/// `m_k (1 - q_k^2)/2` for `w^2`).
+#[inline(always)]
+fn synchronise_block_hetero<L: Law>(
+    law: L,
+    p: &HeteroArrays,
+    (x, u): (&[f64], &[f64]),
+    k: usize,
+    g_prev: f64,
+    out: &mut Synced,
+) -> f64 {
+    let xs: &[f64; B + 1] = x[k..k + B + 1].try_into().expect("block");
+    let us: &[f64; B] = u[k..k + B].try_into().expect("block");
+    let pre: [f64; B] = lanes_of(&p.prefactor, k);
+    let hh_m: [f64; B] = lanes_of(&p.half_h_over_mass, k);
+    let d: [f64; B] = std::array::from_fn(|j| xs[j] - xs[j + 1]);
+    let g0 = law.force_block(&d);
+    let g: [f64; B] = std::array::from_fn(|j| pre[j] * g0[j]);
+    let w: [f64; B] = std::array::from_fn(|j| {
+        let gp = if j == 0 { g_prev } else { g[j - 1] };
+        us[j] + hh_m[j] * (gp - g[j])
+    });
+    let e = law.energy_block(&d);
+    for j in 0..B {
+        let i = k + j;
+        let v = p.q[i] * w[j];
+        let vj = ftz::above(v, KINETIC_MIN);
+        out.v[i] = v;
+        out.contact[i] = pre[j] * e[j];
+        out.kinetic[i] = p.mass[i] * (0.5 * vj * vj);
+        out.w2[i] = weighted_square(p.half_loss[i], w[j]);
+    }
+    g[B - 1]
+}
+
+/// The sums over granules `0..=end` of what [`synchronise`] wrote (the
+/// momentum `sum m_k v_k`).
+fn sums<G: Granules>(chain: &G, out: &Synced, end: usize) -> (f64, Totals) {
     let mut w2 = 0.0;
     // Iterator sums of f64 start from -0.0; these do the same.
     let mut t = Totals {
@@ -505,11 +726,15 @@ fn sums(out: &Synced, end: usize) -> (f64, Totals) {
         .zip(&out.kinetic[..n])
         .zip(&out.contact[..n])
         .zip(&out.v[..n]);
+    let mass = chain.params().map(|p| &p.mass[..n]);
     for (k, (((&ww, &kin), &e), &vk)) in rows.enumerate() {
         w2 += ww;
         t.kinetic += kin;
         t.potential += e;
-        t.momentum += vk;
+        t.momentum += match mass {
+            None => vk,
+            Some(m) => m[k] * vk,
+        };
         if vk > t.v_max {
             t.v_max = vk;
             t.k_max = k;

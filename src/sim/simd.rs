@@ -3,18 +3,24 @@
 //! n = 5/2, harmonic). It computes the same IEEE operations in the same order
 //! as the portable kernel (separate multiplies and adds, never fused), so the
 //! two agree to the last bit; a test checks it. Event detection is vectorised
-//! as masks, and only the rare events themselves leave the vector loop.
+//! as masks, and only the rare events themselves leave the vector loop. Like
+//! the portable kernel it is compiled once for the uniform chain and once for
+//! a heterogeneous one (`scheme::Granules`), whose blocks also load the
+//! per-granule factors.
 
 #![cfg(target_arch = "x86_64")]
 
 use std::arch::x86_64::*;
 
 use super::events::{
-    opening, vertex, Crossing, Dip, Minimum, Opening, Recorder, StepEvents, Tracker,
+    opening, peak, vertex, Crossing, Dip, Opening, Own, Recorder, StepEvents, Tracker,
 };
 use super::ftz::SQUARE_NORMAL;
 use super::law::{Law, LawKind};
-use super::scheme::{behind_front, scalar_tail, Carry, StepContext, Window, B, SQUARE_FRONT};
+use super::scheme::{
+    behind_front, scalar_tail, Carry, Granules, HeteroArrays, StepContext, Window, B,
+    SQUARE_FRONT, WEIGHTED_SQUARE_MIN,
+};
 
 #[inline(always)]
 unsafe fn force<L: Law>(d: __m512d) -> __m512d {
@@ -44,6 +50,17 @@ unsafe fn square(v: __m512d) -> __m512d {
         _mm512_set1_epi64(SQUARE_NORMAL as i64),
     );
     _mm512_maskz_mul_pd(normal, v, v)
+}
+
+/// `scheme::weighted_square`'s square on eight lanes: `w^2` where
+/// `|w| >= 2^-450` (or NaN), 0 elsewhere.
+#[inline(always)]
+unsafe fn weighted_lanes_square(w: __m512d) -> __m512d {
+    let keep = _mm512_cmp_pd_mask::<_CMP_NLT_UQ>(
+        _mm512_abs_pd(w),
+        _mm512_set1_pd(WEIGHTED_SQUARE_MIN),
+    );
+    _mm512_maskz_mul_pd(keep, w, w)
 }
 
 #[inline(always)]
@@ -77,16 +94,20 @@ unsafe fn load_next(p: *const f64, k: usize, len: usize) -> __m512d {
 
 /// See `kernel::step_portable`. Caller guarantees AVX-512F/DQ support.
 #[target_feature(enable = "avx512f,avx512dq")]
-pub unsafe fn step_avx512<L: Law, const EVENTS: bool>(
-    law: L,
+pub unsafe fn step_avx512<L: Law, G: Granules, const EVENTS: bool>(
+    (law, chain): (L, G),
     ctx: &StepContext,
     win: &mut Window,
     rec: &mut Recorder,
 ) -> f64 {
-    win.check();
+    win.check_with(&chain);
     let end = win.end;
     let mut ev = rec.for_step(ctx.index, win.x.len());
     let c = &ctx.coeffs;
+    let params = chain.params();
+    let factor = |f: fn(&HeteroArrays) -> &super::scheme::AlignedBuf| {
+        params.map_or(std::ptr::null(), |p| f(p).as_slice().as_ptr())
+    };
     let run = Run {
         ctx,
         vh: _mm512_set1_pd(c.h),
@@ -95,6 +116,11 @@ pub unsafe fn step_avx512<L: Law, const EVENTS: bool>(
         xp: win.x.as_mut_ptr(),
         up: win.u.as_mut_ptr(),
         len: win.x.len(),
+        params,
+        pre: factor(|p| &p.prefactor),
+        hh_m: factor(|p| &p.half_h_over_mass),
+        q2: factor(|p| &p.q2),
+        loss: factor(|p| &p.step_loss),
     };
     // SAFETY (all pointer accesses in the blocks): behind_front(k, end) gives
     // k + B < end < len, so indices k..=k+B are inside x and u (and inside the
@@ -108,20 +134,22 @@ pub unsafe fn step_avx512<L: Law, const EVENTS: bool>(
     };
     // Plain squares behind the last SQUARE_FRONT granules, masked ones after.
     while behind_front(st.k, end) && st.k + SQUARE_FRONT <= end {
-        block::<L, EVENTS, false>(&run, &mut st, &mut ev);
+        block::<L, G, EVENTS, false>(&run, &mut st, &mut ev);
     }
     while behind_front(st.k, end) {
-        block::<L, EVENTS, true>(&run, &mut st, &mut ev);
+        block::<L, G, EVENTS, true>(&run, &mut st, &mut ev);
     }
     // The front granule by granule, exactly as the portable kernel does.
     let carry = Carry {
         k: st.k,
         g_prev: lanes(st.g_prev)[B - 1],
     };
-    scalar_tail::<L, EVENTS>(law, ctx, win, (carry, lanes(st.acc)), &mut ev)
+    scalar_tail::<L, G, EVENTS>((law, chain), ctx, win, (carry, lanes(st.acc)), &mut ev)
 }
 
-/// What a step's blocks share.
+/// What a step's blocks share: the run's coefficients, the state, and a
+/// heterogeneous chain's factors (null pointers for the uniform chain, whose
+/// blocks never read them).
 struct Run<'a> {
     ctx: &'a StepContext,
     vh: __m512d,
@@ -130,6 +158,11 @@ struct Run<'a> {
     xp: *mut f64,
     up: *mut f64,
     len: usize,
+    params: Option<&'a HeteroArrays>,
+    pre: *const f64,
+    hh_m: *const f64,
+    q2: *const f64,
+    loss: *const f64,
 }
 
 /// What passes from one block to the next: the next block's start and its
@@ -156,9 +189,10 @@ impl Lanes {
     }
 }
 
-/// One block of eight granules; with `MASKED`, `w^2` only where it is normal.
+/// One block of eight granules; with `MASKED`, `w^2` only where it is normal
+/// (for a heterogeneous chain: where `scheme::weighted_square` takes it).
 #[inline(always)]
-unsafe fn block<L: Law, const EVENTS: bool, const MASKED: bool>(
+unsafe fn block<L: Law, G: Granules, const EVENTS: bool, const MASKED: bool>(
     run: &Run,
     st: &mut Lanes,
     ev: &mut StepEvents,
@@ -169,6 +203,12 @@ unsafe fn block<L: Law, const EVENTS: bool, const MASKED: bool>(
     let u_next = load_next(run.up, k, run.len);
     let d = _mm512_sub_pd(x0, shift_in(x0, x_next));
     let g = force::<L>(d);
+    // A heterogeneous chain's factors: k + B <= len, inside its arrays.
+    let g = if G::HETERO {
+        _mm512_mul_pd(_mm512_loadu_pd(run.pre.add(k)), g)
+    } else {
+        g
+    };
     // [g_{k-1}, g_k, ..., g_{k+6}]: the last lane of the previous block
     // followed by the first seven of this one.
     let gp = _mm512_castsi512_pd(_mm512_alignr_epi64::<7>(
@@ -176,7 +216,12 @@ unsafe fn block<L: Law, const EVENTS: bool, const MASKED: bool>(
         _mm512_castpd_si512(st.g_prev),
     ));
     let a = _mm512_sub_pd(gp, g);
-    let ha = _mm512_mul_pd(run.vhh, a);
+    let hh = if G::HETERO {
+        _mm512_loadu_pd(run.hh_m.add(k))
+    } else {
+        run.vhh
+    };
+    let ha = _mm512_mul_pd(hh, a);
     let w = _mm512_add_pd(u0, ha);
     if EVENTS {
         let block = Block {
@@ -189,18 +234,28 @@ unsafe fn block<L: Law, const EVENTS: bool, const MASKED: bool>(
             w,
             a,
         };
-        block_openings(&block, run.vh, run.ctx, ev.openings);
+        block_openings(&block, run.vh, (run.params, run.ctx), ev.openings);
         if let Some(t) = ev.tracker.as_mut() {
-            block_minima(&block, run.ctx, t);
+            block_minima(&block, (run.params, run.ctx), t);
         }
     }
-    let ww = if MASKED {
-        square(w)
+    let ww = match (G::HETERO, MASKED) {
+        (false, true) => square(w),
+        (true, true) => weighted_lanes_square(w),
+        (_, false) => _mm512_mul_pd(w, w),
+    };
+    let ww = if G::HETERO {
+        _mm512_mul_pd(_mm512_loadu_pd(run.loss.add(k)), ww)
     } else {
-        _mm512_mul_pd(w, w)
+        ww
     };
     st.acc = _mm512_add_pd(st.acc, ww);
-    let un = _mm512_add_pd(_mm512_mul_pd(run.vq2, w), ha);
+    let q2 = if G::HETERO {
+        _mm512_loadu_pd(run.q2.add(k))
+    } else {
+        run.vq2
+    };
+    let un = _mm512_add_pd(_mm512_mul_pd(q2, w), ha);
     _mm512_storeu_pd(run.up.add(k), un);
     _mm512_storeu_pd(run.xp.add(k), _mm512_add_pd(x0, _mm512_mul_pd(run.vh, un)));
     *st = Lanes {
@@ -231,14 +286,18 @@ struct Block {
 /// test compares `d` with `h (u_k - u_{k+1})`, and `d_prev` itself is formed
 /// only for an opening.
 #[inline(always)]
-unsafe fn block_openings(b: &Block, vh: __m512d, ctx: &StepContext, out: &mut Vec<Opening>) {
+unsafe fn block_openings(b: &Block, vh: __m512d, pc: Factors, out: &mut Vec<Opening>) {
     let drift = _mm512_mul_pd(vh, _mm512_sub_pd(b.u0, b.u1));
     let opened = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(b.d, drift)
         & _mm512_cmp_pd_mask::<_CMP_LE_OQ>(b.d, _mm512_setzero_pd());
     if opened != 0 {
-        push_openings(opened, *b, _mm512_sub_pd(b.d, drift), ctx, out);
+        push_openings(opened, *b, _mm512_sub_pd(b.d, drift), pc, out);
     }
 }
+
+/// What the events read of the granules' own factors: a heterogeneous
+/// chain's arrays (`None` for the uniform chain) and the step.
+type Factors<'a> = (Option<&'a HeteroArrays>, &'a StepContext);
 
 /// The rare path: the block's openings one by one (the block is passed by
 /// value, so the hot loop keeps it in registers).
@@ -249,7 +308,7 @@ unsafe fn push_openings(
     opened: __mmask8,
     b: Block,
     d_prev: __m512d,
-    ctx: &StepContext,
+    (p, ctx): Factors,
     out: &mut Vec<Opening>,
 ) {
     let (dl, dpl, wl, al) = (lanes(b.d), lanes(d_prev), lanes(b.w), lanes(b.a));
@@ -263,14 +322,15 @@ unsafe fn push_openings(
             w: wl[j],
             a: al[j],
         };
-        out.push(opening(b.k + j, cross, ctx));
+        let own = Own::of(p, &ctx.coeffs, b.k + j);
+        out.push(opening(b.k + j, cross, own, ctx));
     }
 }
 
-/// Velocity-minimum tracking of the block (see `events::Tracker::track`, the
-/// same rule one granule at a time).
+/// Velocity tracking of the block, its peaks and minima (see
+/// `events::Tracker::track`, the same rule one granule at a time).
 #[inline(always)]
-unsafe fn block_minima(b: &Block, ctx: &StepContext, t: &mut Tracker) {
+unsafe fn block_minima(b: &Block, pc: Factors, t: &mut Tracker) {
     let blk = b.k >> 3;
     // SAFETY: the recorder holds a bit per granule, and k + B <= len.
     let (sp, sm) = (
@@ -292,23 +352,33 @@ unsafe fn block_minima(b: &Block, ctx: &StepContext, t: &mut Tracker) {
     let older = t.older.as_mut_ptr().add(b.k);
     if done != 0 {
         let w2 = _mm512_loadu_pd(older);
-        push_minima(done, *b, [w1, w2], ctx, t.minima);
+        push_extrema(done, *b, [w1, w2], pc, (vertex, &mut *t.minima));
+    }
+    if to_min != 0 {
+        if let Some(peaks) = t.peaks.as_mut() {
+            let w2 = _mm512_loadu_pd(older);
+            push_extrema(to_min, *b, [w1, w2], pc, (peak, &mut **peaks));
+        }
     }
     _mm512_storeu_pd(older, b.w);
 }
 
+/// How an extremum inside the step is located (`events::vertex`,
+/// `events::peak`), and where it goes.
+type Extrema<'a, T> = (fn(usize, Dip, f64, &StepContext) -> T, &'a mut Vec<T>);
+
 #[cold]
 #[inline(never)]
 #[target_feature(enable = "avx512f,avx512dq")]
-unsafe fn push_minima(
-    done: u8,
+unsafe fn push_extrema<T>(
+    found: u8,
     b: Block,
     [w1, w2]: [__m512d; 2],
-    ctx: &StepContext,
-    out: &mut Vec<Minimum>,
+    (p, ctx): Factors,
+    (locate, out): Extrema<T>,
 ) {
     let (l1, l2, l0) = (lanes(w1), lanes(w2), lanes(b.w));
-    let mut bits = done;
+    let mut bits = found;
     while bits != 0 {
         let j = bits.trailing_zeros() as usize;
         bits &= bits - 1;
@@ -317,6 +387,7 @@ unsafe fn push_minima(
             w1: l1[j],
             w0: l0[j],
         };
-        out.push(vertex(b.k + j, dip, ctx));
+        let q = Own::of(p, &ctx.coeffs, b.k + j).q;
+        out.push(locate(b.k + j, dip, q, ctx));
     }
 }

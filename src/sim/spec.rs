@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use super::makeup::ChainMakeup;
 use super::observe::Sample;
 
 /// The contact force law.
@@ -60,6 +61,19 @@ pub struct RunSpec {
     /// about a third more per step.
     #[serde(default)]
     pub record_minima: bool,
+    /// Record each granule's first velocity peak (its time and velocity,
+    /// located inside the step), as the minima are; off, it costs nothing.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub record_peaks: bool,
+    /// The chain's masses, contact prefactors and friction coefficients
+    /// (`[chain]` in TOML); the uniform default is not serialised, so a
+    /// uniform spec reads and hashes as before.
+    #[serde(default, skip_serializing_if = "ChainMakeup::is_uniform")]
+    pub chain: ChainMakeup,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 fn default_dt() -> f64 {
@@ -159,7 +173,7 @@ pub fn num(v: f64) -> String {
     }
 }
 
-fn invalid(name: &'static str, value: f64, allowed: impl Into<String>) -> SimError {
+pub(super) fn invalid(name: &'static str, value: f64, allowed: impl Into<String>) -> SimError {
     SimError::InvalidParameter {
         name,
         value: num(value),
@@ -167,7 +181,7 @@ fn invalid(name: &'static str, value: f64, allowed: impl Into<String>) -> SimErr
     }
 }
 
-fn invalid_count(name: &'static str, value: usize, allowed: impl Into<String>) -> SimError {
+pub(super) fn invalid_count(name: &'static str, value: usize, allowed: impl Into<String>) -> SimError {
     SimError::InvalidParameter {
         name,
         value: value.to_string(),
@@ -198,12 +212,19 @@ impl RunSpec {
             snapshot_times: Vec::new(),
             record_events: false,
             record_minima: false,
+            record_peaks: false,
+            chain: ChainMakeup::default(),
         }
     }
 
-    /// Total initial energy: all kinetic, `v0^2 / 2`.
+    /// Total initial energy: all kinetic, `m v0^2 / 2` with the struck
+    /// granule's mass m (1 but in a taper struck beyond granule 1).
     pub fn initial_energy(&self) -> f64 {
-        0.5 * self.v0 * self.v0
+        if self.chain.uniform_masses() {
+            0.5 * self.v0 * self.v0
+        } else {
+            0.5 * self.chain.struck_mass(self.struck) * self.v0 * self.v0
+        }
     }
 
     /// The largest overlap any contact can reach: all the initial energy stored in
@@ -214,9 +235,21 @@ impl RunSpec {
 
     /// Largest angular frequency of the linearised chain at the largest overlap:
     /// a granule between two contacts of stiffness `(n-1) d^(n-2)` has
-    /// `omega^2 <= 4 (n-1) d^(n-2)`.
+    /// `omega^2 <= 4 (n-1) d^(n-2)`. With masses and prefactors, the bound of
+    /// `ChainMakeup::max_frequency_squared` over the chain's granules: a
+    /// contact of prefactor a reaches at most `a d^n / n = E0`, a stiffness
+    /// `(n-1) a^(2/n) (n E0)^((n-2)/n)`, and granule k's frequency is at most
+    /// `sqrt(2 (kappa_{k-1} + kappa_k) / m_k)`.
     pub fn max_frequency(&self) -> f64 {
-        (4.0 * (self.n - 1.0) * self.max_overlap().powf(self.n - 2.0)).sqrt()
+        if self.chain.uniform_masses() {
+            return (4.0 * (self.n - 1.0) * self.max_overlap().powf(self.n - 2.0)).sqrt();
+        }
+        let n = self.n;
+        let scale = (n * self.initial_energy()).powf((n - 2.0) / n);
+        let kappa = |a: f64| (n - 1.0) * a.powf(2.0 / n) * scale;
+        self.chain
+            .max_frequency_squared(self.granules(), kappa)
+            .sqrt()
     }
 
     /// The largest time step accepted: half the Verlet stability limit
@@ -239,8 +272,42 @@ impl RunSpec {
     /// reaches exactly 0.0 only where that drops below the smallest subnormal
     /// (e^-745), at k ~ (e/2) t plus an offset; a Hertz tail (force d^(n-1) <= d
     /// for d < 1) is smaller still.
+    ///
+    /// With masses, the same bound at the time `t_end` scaled by the ratio of
+    /// the chain's largest frequency to the uniform chain's
+    /// ([`RunSpec::max_frequency`]): the chain's lightest, stiffest granules set
+    /// how fast anything can spread. (A forward taper's lightest granules are
+    /// its last, and reached only by a weakened precursor: there the bound is
+    /// far too pessimistic to be enforced, and the run-time check of the far
+    /// end, `SimError::FarEndMoved`, is the guard; see `validate_chain`.)
     pub fn reach(&self) -> usize {
-        let t = self.t_end;
+        if self.chain.uniform_masses() {
+            self.reach_at(self.t_end)
+        } else {
+            self.reach_at(self.t_end * self.frequency_ratio())
+        }
+    }
+
+    /// The ratio of the largest frequency of this chain (with masses), at
+    /// its given length or the uniform chain's default length, to the uniform
+    /// chain's at the same initial energy; 1 if it is not a finite positive
+    /// number (invalid parameters, which validation names).
+    fn frequency_ratio(&self) -> f64 {
+        let len = self
+            .n_granules
+            .unwrap_or_else(|| self.struck + (1.05 * self.reach_at(self.t_end) as f64).ceil() as usize + 32);
+        let n = self.n;
+        let kappa = |a: f64| (n - 1.0) * a.powf(2.0 / n);
+        let ratio = (self.chain.max_frequency_squared(len, kappa) / (4.0 * kappa(1.0))).sqrt();
+        if ratio.is_finite() && ratio > 0.0 {
+            ratio
+        } else {
+            1.0
+        }
+    }
+
+    /// [`RunSpec::reach`] of the uniform chain by the time `t`.
+    fn reach_at(&self, t: f64) -> usize {
         let pulse = self.speed_bound() * t + 8.0 * t.cbrt() + 16.0;
         let floor = -750.0 - self.v0.abs().max(1.0).ln();
         let ln_t = t.max(1.0).ln();
@@ -282,6 +349,12 @@ impl RunSpec {
         self.struck + (1.05 * self.reach() as f64).ceil() as usize + 32
     }
 
+    /// The masses, contact prefactors and friction coefficients of this
+    /// run's chain (for a validated spec; see `sim::makeup`).
+    pub fn chain_arrays(&self) -> super::makeup::ChainArrays {
+        self.chain.arrays(self.granules(), self.struck, self.gamma)
+    }
+
     /// The chain length this run uses.
     pub fn granules(&self) -> usize {
         self.n_granules.unwrap_or_else(|| self.default_granules())
@@ -316,6 +389,8 @@ impl RunSpec {
         if !self.v0.is_finite() || self.v0 <= 0.0 {
             return Err(invalid("v0", self.v0, "the impulse must be finite and > 0"));
         }
+        // Before any bound that depends on the masses.
+        self.chain.validate(self.granules())?;
         let max_dt = self.max_dt();
         if !(max_dt.is_finite() && max_dt > 0.0) {
             // The largest frequency overflows a double: blame the exponent if it
@@ -383,6 +458,15 @@ impl RunSpec {
             let allowed = format!("must be between 1 and n_granules = {l}");
             return Err(invalid_count("struck", self.struck, allowed));
         }
+        if self.chain.forward_taper() {
+            // No length is derived (see `reach`): it must be given, and the
+            // far end is checked as the run goes.
+            if self.n_granules.is_none() {
+                let allowed = "a forward taper needs its length given (n_granules): its pulse speeds up along the chain, so no default length is derived; the run stops with an error if the disturbance reaches the far end";
+                return Err(invalid_count("n_granules", l, allowed));
+            }
+            return Ok(());
+        }
         let need = self.min_granules();
         if l < need {
             let allowed = format!(
@@ -415,7 +499,8 @@ impl RunSpec {
     pub fn memory_estimate(&self) -> MemoryEstimate {
         let len = self.granules() as u64;
         let per = |bytes: u64| len.saturating_mul(bytes);
-        let recorder = match (self.record_events, self.record_minima) {
+        let tracking = (self.record_events && self.record_minima) || self.record_peaks;
+        let recorder = match (self.record_events || self.record_peaks, tracking) {
             (false, _) => 0,
             (true, false) => per(1) / 4,
             (true, true) => per(16).saturating_add(per(1) / 4),
@@ -425,8 +510,15 @@ impl RunSpec {
             .saturating_add(2)
             .saturating_add(self.snapshot_times.len() as u64);
         let sample = std::mem::size_of::<Sample>() as u64 + 8;
+        // With masses: the make-up (3 doubles per granule) and the step's
+        // per-granule factors (9 doubles, see `sim::scheme::Hetero`).
+        let state = if self.chain.is_uniform() {
+            per(32)
+        } else {
+            per(32 + 96)
+        };
         MemoryEstimate {
-            state: per(32),
+            state,
             recorder,
             snapshots: per(16).saturating_mul(self.snapshot_times.len() as u64),
             samples: stops.saturating_mul(sample),

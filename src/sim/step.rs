@@ -5,13 +5,15 @@
 use super::events::Recorder;
 use super::kernel::step_portable;
 use super::law::{Law, LawKind};
-use super::scheme::{StepContext, Window};
+use super::scheme::{Granules, StepContext, Window};
 
-/// One step of granules `0..=win.end` (see `sim::scheme`): returns `sum w^2`
-/// over them; with `EVENTS`, contact openings and velocity minima go to `rec`.
+/// One step of granules `0..=win.end` of the chain `chain` (see
+/// `sim::scheme`): returns `sum w^2` over them (weighted for a heterogeneous
+/// chain); with `EVENTS`, contact openings, velocity peaks and minima go to
+/// `rec`.
 #[inline]
-pub fn step<L: Law, const EVENTS: bool>(
-    law: L,
+pub fn step<L: Law, G: Granules, const EVENTS: bool>(
+    lc: (L, G),
     ctx: &StepContext,
     win: &mut Window,
     rec: &mut Recorder,
@@ -19,9 +21,9 @@ pub fn step<L: Law, const EVENTS: bool>(
     #[cfg(target_arch = "x86_64")]
     if L::KIND != LawKind::Other && has_avx512() {
         // SAFETY: the CPU supports the features the kernel is compiled for.
-        return unsafe { super::simd::step_avx512::<L, EVENTS>(law, ctx, win, rec) };
+        return unsafe { super::simd::step_avx512::<L, G, EVENTS>(lc, ctx, win, rec) };
     }
-    step_portable::<L, EVENTS>(law, ctx, win, rec)
+    step_portable::<L, G, EVENTS>(lc, ctx, win, rec)
 }
 
 /// Whether the AVX-512 kernel runs here. Set GRANCHAIN_NO_AVX512 to force the

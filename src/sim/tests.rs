@@ -3,10 +3,11 @@
 //! never lets a run reach. Everything else is tested through the public API in
 //! tests/it/.
 
-use super::events::{Minimum, Opening, Recorder};
+use super::events::{Minimum, Opening, Peak, Recorder};
 use super::kernel::step_portable;
 use super::law::{Harmonic, HertzLinear, HertzThreeHalves, Law};
-use super::scheme::{Coeffs, StepContext, Window};
+use super::makeup::{ChainMakeup, Direction, FrictionProfile, MassProfile};
+use super::scheme::{Coeffs, Granules, HeteroArrays, StepContext, Uniform, Window};
 use super::step::{has_avx512, step};
 use super::{simulate_unchecked, ForceLaw, RunSpec, SimError};
 
@@ -20,6 +21,7 @@ struct KernelBits {
     ends: Vec<usize>,
     openings: Vec<(usize, u64, u64, u64)>,
     minima: Vec<(usize, u64, u64)>,
+    peaks: Vec<(usize, u64, u64)>,
 }
 
 fn opening_bits(o: &Opening) -> (usize, u64, u64, u64) {
@@ -30,30 +32,87 @@ fn minimum_bits(m: &Minimum) -> (usize, u64, u64) {
     (m.granule, m.t.to_bits(), m.v.to_bits())
 }
 
+fn peak_bits(m: &Peak) -> (usize, u64, u64) {
+    (m.granule, m.t.to_bits(), m.v.to_bits())
+}
+
+/// The time step and friction of the kernel runs.
+const H: f64 = 0.02;
+const GAMMA: f64 = 0.03;
+
+fn chain_len(grow: bool) -> usize {
+    if grow {
+        403
+    } else {
+        203
+    }
+}
+
+/// The step factors of a chain of the kernel runs' length with `makeup`.
+fn hetero(makeup: ChainMakeup, grow: bool) -> HeteroArrays {
+    let arrays = makeup.arrays(chain_len(grow), 1, GAMMA);
+    HeteroArrays::new(&arrays, H)
+}
+
+/// The heterogeneous chains the kernels are compared on: a forward mass
+/// taper with random friction, a backward radius taper, random masses.
+fn hetero_makeups() -> [(&'static str, ChainMakeup); 3] {
+    let taper = |direction, q| MassProfile::MassTaper { direction, q };
+    [
+        (
+            "forward mass taper, random friction",
+            ChainMakeup {
+                masses: taper(Direction::Forward, 0.004),
+                friction: FrictionProfile::Random { sigma: 0.8 },
+                seed: Some(3),
+            },
+        ),
+        (
+            "backward radius taper",
+            ChainMakeup {
+                masses: MassProfile::RadiusTaper {
+                    direction: Direction::Backward,
+                    q: 0.003,
+                },
+                ..ChainMakeup::default()
+            },
+        ),
+        (
+            "random masses",
+            ChainMakeup {
+                masses: MassProfile::Random { sigma: 0.4 },
+                seed: Some(11),
+                ..ChainMakeup::default()
+            },
+        ),
+    ]
+}
+
 /// A chain stepped by the dispatched kernel (`vector`) or the portable one. Its
 /// lengths are not multiples of 8, so the scalar tail runs too. Without `grow`,
 /// 203 granules with two pulses (so that contacts open inside blocks) and the
 /// window spans the chain. With `grow`, 403 granules (more than the disturbance
 /// reaches) and the window starts at the first two granules and grows as the
 /// driver grows it, through block boundaries.
-fn kernel_run<L: Law>(law: L, vector: bool, grow: bool, steps: u64) -> KernelBits {
-    let len = if grow { 403 } else { 203 };
-    let c = Coeffs::new(0.02, 0.03);
+fn kernel_run<L: Law, G: Granules>(lc: (L, G), vector: bool, grow: bool, steps: u64) -> KernelBits {
+    let len = chain_len(grow);
+    let c = Coeffs::new(H, GAMMA);
+    let q = |k: usize| lc.1.params().map_or(c.q, |p| p.q[k]);
     let mut x = vec![0.0; len];
     let mut u = vec![0.0; len];
-    u[0] = 1.0 / c.q;
+    u[0] = 1.0 / q(0);
     if !grow {
-        u[100] = 0.7 / c.q;
+        u[100] = 0.7 / q(100);
     }
-    let mut rec = Recorder::new(len, true);
+    let mut rec = Recorder::new(len, true, true);
     let mut win = Window::new(&mut x, &mut u, if grow { 1 } else { len - 1 });
     let (mut sums, mut ends) = (Vec::new(), Vec::new());
     for n in 0..steps {
         let ctx = StepContext::new(c, n);
         let s = if vector {
-            step::<L, true>(law, &ctx, &mut win, &mut rec)
+            step::<L, G, true>(lc, &ctx, &mut win, &mut rec)
         } else {
-            step_portable::<L, true>(law, &ctx, &mut win, &mut rec)
+            step_portable::<L, G, true>(lc, &ctx, &mut win, &mut rec)
         };
         sums.push(s.to_bits());
         if grow && win.last_moved() && win.end + 1 < len {
@@ -69,6 +128,7 @@ fn kernel_run<L: Law>(law: L, vector: bool, grow: bool, steps: u64) -> KernelBit
         ends,
         openings: rec.openings.iter().map(opening_bits).collect(),
         minima: rec.minima.iter().map(minimum_bits).collect(),
+        peaks: rec.peaks.iter().map(peak_bits).collect(),
     }
 }
 
@@ -90,11 +150,11 @@ fn vector_kernel_available(test: &str) -> bool {
     false
 }
 
-fn assert_kernels_agree<L: Law>(law: L, name: &str, grow: bool) {
-    let v = kernel_run(law, true, grow, 3000);
-    let p = kernel_run(law, false, grow, 3000);
+fn assert_kernels_agree<L: Law, G: Granules>(lc: (L, G), name: &str, grow: bool) {
+    let v = kernel_run(lc, true, grow, 3000);
+    let p = kernel_run(lc, false, grow, 3000);
     assert!(
-        !v.openings.is_empty() && !v.minima.is_empty(),
+        !v.openings.is_empty() && !v.minima.is_empty() && !v.peaks.is_empty(),
         "{name}: no events to compare"
     );
     if grow {
@@ -116,6 +176,7 @@ fn assert_kernels_agree<L: Law>(law: L, name: &str, grow: bool) {
     assert_eq!(v.ends, p.ends, "{name}: windows differ");
     assert_eq!(v.openings, p.openings, "{name}: openings differ");
     assert_eq!(v.minima, p.minima, "{name}: minima differ");
+    assert_eq!(v.peaks, p.peaks, "{name}: peaks differ");
     assert_eq!(v.sums, p.sums, "{name}: sum w^2 differs");
     assert_eq!(v, p, "{name}: state differs");
 }
@@ -126,9 +187,52 @@ fn vector_and_portable_kernels_agree_to_the_last_bit() {
         return;
     }
     for grow in [false, true] {
-        assert_kernels_agree(HertzLinear, "n = 2", grow);
-        assert_kernels_agree(HertzThreeHalves, "n = 5/2", grow);
-        assert_kernels_agree(Harmonic, "harmonic", grow);
+        assert_kernels_agree((HertzLinear, Uniform), "n = 2", grow);
+        assert_kernels_agree((HertzThreeHalves, Uniform), "n = 5/2", grow);
+        assert_kernels_agree((Harmonic, Uniform), "harmonic", grow);
+    }
+}
+
+#[test]
+fn vector_and_portable_kernels_agree_to_the_last_bit_on_heterogeneous_chains() {
+    let test = "vector_and_portable_kernels_agree_to_the_last_bit_on_heterogeneous_chains";
+    if !vector_kernel_available(test) {
+        return;
+    }
+    for grow in [false, true] {
+        for (name, makeup) in hetero_makeups() {
+            let p = hetero(makeup, grow);
+            assert_kernels_agree((HertzLinear, &p), &format!("n = 2, {name}"), grow);
+            assert_kernels_agree((HertzThreeHalves, &p), &format!("n = 5/2, {name}"), grow);
+            assert_kernels_agree((Harmonic, &p), &format!("harmonic, {name}"), grow);
+        }
+    }
+}
+
+#[test]
+fn the_heterogeneous_path_with_unit_parameters_gives_the_uniform_bits() {
+    // Unit masses and prefactors with one friction coefficient through the
+    // heterogeneous path: every operation on positions and velocities is the
+    // uniform one (a product with 1 is exact), so the state and the events
+    // have the same bits with either kernel. Only the sum of w^2 differs (it
+    // carries the weights there).
+    let unit = ChainMakeup {
+        masses: MassProfile::MassTaper {
+            direction: Direction::Forward,
+            q: 0.0,
+        },
+        ..ChainMakeup::default()
+    };
+    for grow in [false, true] {
+        let p = hetero(unit, grow);
+        for vector in [false, true] {
+            let mut a = kernel_run((HertzThreeHalves, Uniform), vector, grow, 2000);
+            let mut b = kernel_run((HertzThreeHalves, &p), vector, grow, 2000);
+            assert!(!a.openings.is_empty() && !a.peaks.is_empty());
+            a.sums.clear();
+            b.sums.clear();
+            assert_eq!(a, b, "vector {vector}, grow {grow}");
+        }
     }
 }
 
@@ -136,8 +240,16 @@ fn vector_and_portable_kernels_agree_to_the_last_bit() {
 fn the_update_flushes_values_below_the_smallest_normal() {
     // Far ahead of the pulse the precursor decays to the smallest doubles: every
     // stored value is either exactly 0 or normal, with either kernel.
-    for vector in [false, true] {
-        let r = kernel_run(HertzLinear, vector, true, 3000);
+    let chains: Vec<Option<HeteroArrays>> = std::iter::once(None)
+        .chain(hetero_makeups().map(|(_, m)| Some(hetero(m, true))))
+        .collect();
+    let runs = chains.iter().flat_map(|chain| {
+        [false, true].map(|vector| match chain {
+            None => kernel_run((HertzLinear, Uniform), vector, true, 3000),
+            Some(p) => kernel_run((HertzLinear, p), vector, true, 3000),
+        })
+    });
+    for r in runs {
         for bits in r.x.iter().chain(&r.u) {
             let v = f64::from_bits(*bits);
             assert!(
