@@ -59,6 +59,7 @@ fn trace(openings: &[usize]) -> Trace {
             })
             .collect(),
         minima: Vec::new(),
+        peaks: Vec::new(),
         stats: RunStats::default(),
     }
 }
