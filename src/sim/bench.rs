@@ -42,7 +42,12 @@ impl WithLaw for Bare {
         let start = Instant::now();
         let mut s = 0.0;
         for index in 0..STEPS {
-            s += step::<L, Uniform, false>((law, Uniform), &StepContext::new(c, index), &mut win, &mut rec);
+            s += step::<L, Uniform, false>(
+                (law, Uniform),
+                &StepContext::new(c, index),
+                &mut win,
+                &mut rec,
+            );
         }
         let secs = start.elapsed().as_secs_f64();
         std::hint::black_box(s);

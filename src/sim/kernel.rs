@@ -10,8 +10,8 @@ use super::events::{opening, Crossing, Own, Recorder, StepEvents};
 use super::ftz;
 use super::law::Law;
 use super::scheme::{
-    behind_front, lanes_of, scalar_tail, weighted_square, Carry, Granules, StepContext, Window,
-    B, SQUARE_FRONT,
+    behind_front, lanes_of, scalar_tail, weighted_square, Carry, Granules, StepContext, Window, B,
+    SQUARE_FRONT,
 };
 
 /// One step of granules `0..=win.end`. Returns `sum w^2` over them (see
@@ -71,7 +71,12 @@ pub fn step_portable<L: Law, G: Granules, const EVENTS: bool>(
             Some(p) => lanes_of(&p.q2, k),
         };
         let un: [f64; B] = std::array::from_fn(|j| q2s[j] * w[j] + ha[j]);
-        accumulate(&mut acc, &w, p.map(|p| lanes_of(&p.step_loss, k)), k + SQUARE_FRONT > end);
+        accumulate(
+            &mut acc,
+            &w,
+            p.map(|p| lanes_of(&p.step_loss, k)),
+            k + SQUARE_FRONT > end,
+        );
         let xo: [f64; B] = std::array::from_fn(|j| xs[j] + h * un[j]);
         u[k..k + B].copy_from_slice(&un);
         x[k..k + B].copy_from_slice(&xo);

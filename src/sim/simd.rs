@@ -18,8 +18,8 @@ use super::events::{
 use super::ftz::SQUARE_NORMAL;
 use super::law::{Law, LawKind};
 use super::scheme::{
-    behind_front, scalar_tail, Carry, Granules, HeteroArrays, StepContext, Window, B,
-    SQUARE_FRONT, WEIGHTED_SQUARE_MIN,
+    behind_front, scalar_tail, Carry, Granules, HeteroArrays, StepContext, Window, B, SQUARE_FRONT,
+    WEIGHTED_SQUARE_MIN,
 };
 
 #[inline(always)]
@@ -56,10 +56,8 @@ unsafe fn square(v: __m512d) -> __m512d {
 /// `|w| >= 2^-450` (or NaN), 0 elsewhere.
 #[inline(always)]
 unsafe fn weighted_lanes_square(w: __m512d) -> __m512d {
-    let keep = _mm512_cmp_pd_mask::<_CMP_NLT_UQ>(
-        _mm512_abs_pd(w),
-        _mm512_set1_pd(WEIGHTED_SQUARE_MIN),
-    );
+    let keep =
+        _mm512_cmp_pd_mask::<_CMP_NLT_UQ>(_mm512_abs_pd(w), _mm512_set1_pd(WEIGHTED_SQUARE_MIN));
     _mm512_maskz_mul_pd(keep, w, w)
 }
 

@@ -181,7 +181,11 @@ pub(super) fn invalid(name: &'static str, value: f64, allowed: impl Into<String>
     }
 }
 
-pub(super) fn invalid_count(name: &'static str, value: usize, allowed: impl Into<String>) -> SimError {
+pub(super) fn invalid_count(
+    name: &'static str,
+    value: usize,
+    allowed: impl Into<String>,
+) -> SimError {
     SimError::InvalidParameter {
         name,
         value: value.to_string(),
@@ -293,9 +297,9 @@ impl RunSpec {
     /// chain's at the same initial energy; 1 if it is not a finite positive
     /// number (invalid parameters, which validation names).
     fn frequency_ratio(&self) -> f64 {
-        let len = self
-            .n_granules
-            .unwrap_or_else(|| self.struck + (1.05 * self.reach_at(self.t_end) as f64).ceil() as usize + 32);
+        let len = self.n_granules.unwrap_or_else(|| {
+            self.struck + (1.05 * self.reach_at(self.t_end) as f64).ceil() as usize + 32
+        });
         let n = self.n;
         let kappa = |a: f64| (n - 1.0) * a.powf(2.0 / n);
         let ratio = (self.chain.max_frequency_squared(len, kappa) / (4.0 * kappa(1.0))).sqrt();

@@ -6,8 +6,10 @@
 use super::events::{Minimum, Opening, Peak, Recorder};
 use super::kernel::step_portable;
 use super::law::{Harmonic, HertzLinear, HertzThreeHalves, Law};
-use super::makeup::{ChainMakeup, Direction, FrictionProfile, MassProfile};
-use super::scheme::{Coeffs, Granules, HeteroArrays, StepContext, Uniform, Window};
+use super::makeup::{ChainArrays, ChainMakeup, Direction, FrictionProfile, MassProfile};
+use super::scheme::{
+    synchronise, Coeffs, Granules, HeteroArrays, StepContext, Synced, Uniform, Window,
+};
 use super::step::{has_avx512, step};
 use super::{simulate_unchecked, ForceLaw, RunSpec, SimError};
 
@@ -292,5 +294,163 @@ fn a_chain_whose_far_end_moves_stops_with_an_error() {
     match simulate_unchecked(&s, None) {
         Err(SimError::FarEndMoved { granule, .. }) => assert_eq!(granule, 30),
         other => panic!("expected FarEndMoved, got {other:?}"),
+    }
+}
+
+/// One step of the dispatched kernel (`vector`) or the portable one on a
+/// chain given by its arrays, from positions `x` and half-step velocities
+/// `u`, with friction `gamma`; returns the new `u`.
+fn one_step(arrays: &ChainArrays, (x, u): (&[f64], &[f64]), h: f64, vector: bool) -> Vec<f64> {
+    let p = HeteroArrays::new(arrays, h);
+    let (mut x, mut u) = (x.to_vec(), u.to_vec());
+    let mut rec = Recorder::default();
+    let end = x.len() - 1;
+    let mut win = Window::new(&mut x, &mut u, end);
+    let ctx = StepContext::new(Coeffs::new(h, 0.0), 0);
+    if vector {
+        step::<HertzThreeHalves, _, false>((HertzThreeHalves, &p), &ctx, &mut win, &mut rec);
+    } else {
+        step_portable::<HertzThreeHalves, _, false>(
+            (HertzThreeHalves, &p),
+            &ctx,
+            &mut win,
+            &mut rec,
+        );
+    }
+    u
+}
+
+/// The chain's contact energy `sum a_k d_k^n / n` at positions `x`, as the
+/// driver's synchronisation forms it.
+fn contact_energy(arrays: &ChainArrays, x: &[f64], h: f64) -> f64 {
+    let p = HeteroArrays::new(arrays, h);
+    let mut out = Synced::zeros(x.len());
+    let u = vec![0.0; x.len()];
+    let c = Coeffs::new(h, 0.0);
+    let (_, totals) = synchronise((HertzThreeHalves, &p), &c, (x, &u), x.len() - 1, &mut out);
+    totals.potential
+}
+
+#[test]
+fn the_force_on_each_granule_is_minus_the_derivative_of_the_contact_energy() {
+    // A backward radius taper of 19 granules (so that a whole block of eight
+    // runs in the vector kernel before the scalar front), every contact
+    // compressed, at rest, gamma = 0: one step gives u_k = h F_k / m_k exactly
+    // up to rounding (w = u + h/(2 m_k) F_k, u' = w + h/(2 m_k) F_k). F_k
+    // must be -dU/dx_k of the contact energy U = sum a_k d_k^n / n that the
+    // synchronisation reports, with the prefactors a_k != 1 in both.
+    let makeup = ChainMakeup {
+        masses: MassProfile::RadiusTaper {
+            direction: Direction::Backward,
+            q: 0.15,
+        },
+        ..ChainMakeup::default()
+    };
+    let len = 19;
+    let arrays = makeup.arrays(len, 1, 0.0);
+    assert!(arrays.prefactors.iter().all(|&a| a > 1.0));
+    // Positions decreasing along the chain: overlaps 0.02 .. 0.2.
+    let mut x = vec![0.0; len];
+    for k in (0..len - 1).rev() {
+        x[k] = x[k + 1] + 0.02 + 0.01 * k as f64;
+    }
+    let u = vec![0.0; len];
+    let h = 1e-3;
+    for vector in [false, true] {
+        let un = one_step(&arrays, (&x, &u), h, vector);
+        for k in 0..len {
+            let force = arrays.masses[k] * un[k] / h;
+            let eps = 1e-6;
+            let shifted = |s: f64| {
+                let mut y = x.clone();
+                y[k] += s;
+                contact_energy(&arrays, &y, h)
+            };
+            let fd = -(shifted(eps) - shifted(-eps)) / (2.0 * eps);
+            // Central differences: truncation ~ eps^2 V''' ~ 1e-12 and
+            // rounding ~ 1e-16 U / eps ~ 1e-10 (U ~ 0.1); forces are >= 1e-3.
+            assert!(
+                (fd - force).abs() <= 1e-8 + 1e-7 * force.abs(),
+                "vector {vector}, granule {k}: force {force} vs -dU/dx {fd}"
+            );
+        }
+    }
+}
+
+/// A collision of granule 1 (mass 1, velocity 1) with granule 2 at rest, as
+/// the kernel steps it at time step `h` (no friction): the contact
+/// opening's time and both velocities once they separate.
+fn two_body(arrays: &ChainArrays, h: f64) -> (f64, [f64; 2]) {
+    let p = HeteroArrays::new(arrays, h);
+    let c = Coeffs::new(h, 0.0);
+    let (mut x, mut u) = (vec![0.0; 2], vec![1.0 / p.q[0], 0.0]);
+    let mut rec = Recorder::new(2, false, false);
+    let mut win = Window::new(&mut x, &mut u, 1);
+    let mut index = 0;
+    while rec.openings.is_empty() {
+        let ctx = StepContext::new(c, index);
+        step::<HertzThreeHalves, _, true>((HertzThreeHalves, &p), &ctx, &mut win, &mut rec);
+        index += 1;
+        assert!(index < 10_000_000, "the contact never opened");
+    }
+    let t = rec.openings[0].t;
+    let mut out = Synced::zeros(2);
+    synchronise((HertzThreeHalves, &p), &c, (&x, &u), 1, &mut out);
+    (t, [out.v[0], out.v[1]])
+}
+
+#[test]
+fn a_two_granule_collision_matches_the_binary_collision_closed_form() {
+    use crate::theory::bca::Collision;
+    // Unequal masses and a prefactor != 1: a lighter and a heavier granule
+    // struck, and the radius taper's own pair (m_2 = 1.4^3, a = sqrt(2.8/2.4)).
+    let taper = ChainMakeup {
+        masses: MassProfile::RadiusTaper {
+            direction: Direction::Backward,
+            q: 0.4,
+        },
+        ..ChainMakeup::default()
+    }
+    .arrays(2, 1, 0.0);
+    let custom = |m2: f64, a: f64| ChainArrays {
+        masses: vec![1.0, m2],
+        prefactors: vec![a],
+        gammas: vec![0.0, 0.0],
+    };
+    for arrays in [custom(0.6, 1.0), custom(1.7, 0.8), taper] {
+        let (m2, a) = (arrays.masses[1], arrays.prefactors[0]);
+        let bca = Collision::new(2.5, 1.0, m2, a, 1.0).unwrap();
+        let out = bca.velocities();
+        let errors = |h: f64| {
+            let (t, v) = two_body(&arrays, h);
+            [
+                (t - bca.duration()).abs() / bca.duration(),
+                (v[0] - out.striker).abs(),
+                (v[1] - out.struck).abs(),
+            ]
+        };
+        let steps = [0.02, 0.01, 0.005].map(errors);
+        for pair in steps.windows(2) {
+            // The duration converges cleanly at second order: each halving
+            // of h divides its error by 4 (3 to 5).
+            let ratio = pair[0][0] / pair[1][0];
+            assert!(
+                (3.0..5.0).contains(&ratio),
+                "m2 = {m2}, a = {a}: duration errors {:e} -> {:e}",
+                pair[0][0],
+                pair[1][0]
+            );
+        }
+        for (e, h) in steps.iter().zip([0.02, 0.01, 0.005]) {
+            // The velocities handed on are second order too, but the step in
+            // which the contact opens (a force d^(3/2) switching off) adds an
+            // error whose size depends on where in the step the opening falls:
+            // measured 0.001 to 0.012 h^2 over h = 0.04 .. 0.0025; the bound
+            // 0.02 h^2 is that envelope.
+            assert!(
+                e[1] < 0.02 * h * h && e[2] < 0.02 * h * h && e[0] < 0.2 * h * h,
+                "m2 = {m2}, a = {a}, h = {h}: errors (duration, striker, struck) {e:?}"
+            );
+        }
     }
 }

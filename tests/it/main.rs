@@ -9,6 +9,7 @@ mod crosscheck;
 mod figures;
 mod gate;
 mod harmonic;
+mod hetero;
 mod pictures;
 mod plot;
 mod report;
