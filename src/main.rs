@@ -14,7 +14,6 @@ use granchain::ledger::{FigureMeta, Ledger, Verdict};
 use granchain::pipeline::{self, Options, Progress};
 use granchain::sim::{self, RunSpec};
 use granchain::store;
-use granchain::table::Table;
 
 #[derive(Parser)]
 #[command(
@@ -29,10 +28,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
-    /// Simulate one chain and write its time series as Parquet.
-    #[command(
-        after_help = "Example:\n  granchain simulate --n 2.5 --gamma 0.01 --t-end 500 --out run.parquet\n  granchain simulate --spec run.toml --out run.parquet"
-    )]
+    /// Simulate one chain and write what it records as Parquet: the time
+    /// series, and the snapshots, events and peaks its spec asks for.
+    #[command(after_help = SIMULATE_EXAMPLES)]
     Simulate(SimulateArgs),
     /// Run figure stages: simulations, analysis, plots, ledger entries.
     #[command(
@@ -113,6 +111,85 @@ struct CheckArgs {
     why: Option<String>,
 }
 
+const SIMULATE_EXAMPLES: &str = "Example:
+  granchain simulate --n 2.5 --gamma 0.01 --t-end 500 --out run.parquet
+  granchain simulate --spec run.toml --out run.parquet
+
+  A forward radius taper (R_k = 0.995^(k-1), lighter granules ahead; its length must be given):
+  granchain simulate --n 2.5 --t-end 100 --granules 250 --masses radius-taper --direction forward --q 0.005 --out taper.parquet
+
+  Random masses in [0.7, 1.3] and random friction gamma_k = 0.01 (1 + 0.5 xi_k), seeded:
+  granchain simulate --n 2.5 --gamma 0.01 --t-end 300 --masses random --mass-sigma 0.3 --friction random --friction-sigma 0.5 --seed 42 --out random.parquet
+
+  With snapshots, events and peaks (run.snapshots.parquet, run.events.parquet, run.peaks.parquet):
+  granchain simulate --n 2 --t-end 100 --snapshot-times 50,100 --record-events --record-minima --record-peaks --out run.parquet
+
+  The same chains in TOML (--spec), under [chain]:
+    n = 2.5
+    t_end = 100.0
+    n_granules = 250
+    [chain]
+    masses = { profile = \"radius-taper\", direction = \"forward\", q = 0.005 }
+  or
+    [chain]
+    masses = { profile = \"random\", sigma = 0.3 }
+    friction = { profile = \"random\", sigma = 0.5 }
+    seed = 42";
+
+/// The chain's mass profile on the command line.
+#[derive(Clone, Copy, PartialEq, clap::ValueEnum)]
+enum MassesArg {
+    Uniform,
+    MassTaper,
+    RadiusTaper,
+    Random,
+}
+
+/// The friction profile on the command line.
+#[derive(Clone, Copy, PartialEq, clap::ValueEnum)]
+enum FrictionArg {
+    Uniform,
+    Random,
+}
+
+/// A taper's direction on the command line.
+#[derive(Clone, Copy, PartialEq, clap::ValueEnum)]
+enum DirectionArg {
+    Forward,
+    Backward,
+}
+
+/// The chain's make-up on the command line (`[chain]` in TOML).
+#[derive(clap::Args)]
+struct ChainArgs {
+    /// Masses: uniform (the paper's chain), mass-taper (m_k = r^(k-1)),
+    /// radius-taper (R_k = r^(k-1), m_k = R_k^3, Hertz prefactors), random
+    /// (uniform in [1-sigma, 1+sigma], the struck granule 1).
+    #[arg(long, value_enum, default_value = "uniform", conflicts_with = "spec")]
+    masses: MassesArg,
+    /// A taper's direction: forward (r = 1 - q, lighter ahead) or backward
+    /// (r = 1 + q).
+    #[arg(long, value_enum, conflicts_with = "spec")]
+    direction: Option<DirectionArg>,
+    /// A taper's q (chain.masses.q): 0 <= q, and q < 1 forward.
+    #[arg(long, conflicts_with = "spec")]
+    q: Option<f64>,
+    /// Random masses' sigma (chain.masses.sigma): 0 <= sigma < 1.
+    #[arg(long, conflicts_with = "spec")]
+    mass_sigma: Option<f64>,
+    /// Friction: uniform (gamma_k = gamma) or random (gamma_k = gamma (1 +
+    /// sigma xi_k), xi_k uniform in [-1, 1]).
+    #[arg(long, value_enum, default_value = "uniform", conflicts_with = "spec")]
+    friction: FrictionArg,
+    /// Random friction's sigma (chain.friction.sigma): 0 <= sigma <= 1, so
+    /// that no gamma_k is negative.
+    #[arg(long, conflicts_with = "spec")]
+    friction_sigma: Option<f64>,
+    /// The seed of random masses or friction (chain.seed).
+    #[arg(long, conflicts_with = "spec")]
+    seed: Option<u64>,
+}
+
 #[derive(clap::Args)]
 struct SimulateArgs {
     /// Exponent of the contact potential d^n/n (n >= 2).
@@ -136,7 +213,22 @@ struct SimulateArgs {
     /// Time between samples.
     #[arg(long, default_value_t = 1.0, conflicts_with = "spec")]
     sample_interval: f64,
-    /// A TOML run specification (keys as in RunSpec: n, gamma, dt, t_end, ...).
+    /// Times of full snapshots (x and v of every granule), comma-separated.
+    #[arg(long, value_delimiter = ',', conflicts_with = "spec")]
+    snapshot_times: Vec<f64>,
+    /// Record contact openings (the events table).
+    #[arg(long, conflicts_with = "spec")]
+    record_events: bool,
+    /// With --record-events, also each granule's first velocity minimum.
+    #[arg(long, requires = "record_events", conflicts_with = "spec")]
+    record_minima: bool,
+    /// Record each granule's first velocity peak and its time (the peaks table).
+    #[arg(long, conflicts_with = "spec")]
+    record_peaks: bool,
+    #[command(flatten)]
+    chain: ChainArgs,
+    /// A TOML run specification (keys as in RunSpec: n, gamma, dt, t_end, ...,
+    /// and the chain's make-up under [chain]).
     #[arg(long)]
     spec: Option<PathBuf>,
     /// Output Parquet file.
@@ -168,7 +260,73 @@ fn load_spec(args: &SimulateArgs) -> Result<RunSpec> {
     s.n_granules = args.granules;
     s.struck = args.struck;
     s.sample_interval = args.sample_interval;
+    s.snapshot_times = args.snapshot_times.clone();
+    s.record_events = args.record_events;
+    s.record_minima = args.record_minima;
+    s.record_peaks = args.record_peaks;
+    s.chain = chain_makeup(&args.chain)?;
     Ok(s)
+}
+
+/// The make-up the chain options give; an option that the chosen profiles
+/// do not take is an error.
+fn chain_makeup(a: &ChainArgs) -> Result<sim::ChainMakeup> {
+    use sim::{Direction, FrictionProfile, MassProfile};
+    let taper = matches!(a.masses, MassesArg::MassTaper | MassesArg::RadiusTaper);
+    if !taper && (a.q.is_some() || a.direction.is_some()) {
+        bail!(
+            "invalid --q/--direction: they set a taper, give --masses mass-taper or radius-taper"
+        );
+    }
+    if a.masses != MassesArg::Random && a.mass_sigma.is_some() {
+        bail!("invalid --mass-sigma: it sets random masses, give --masses random");
+    }
+    if a.friction != FrictionArg::Random && a.friction_sigma.is_some() {
+        bail!("invalid --friction-sigma: it sets random friction, give --friction random");
+    }
+    let need = |v: Option<f64>, name: &str, what: &str| {
+        v.ok_or_else(|| anyhow::anyhow!("missing {name}: {what}"))
+    };
+    let masses = match a.masses {
+        MassesArg::Uniform => MassProfile::Uniform,
+        MassesArg::MassTaper | MassesArg::RadiusTaper => {
+            let direction = match a.direction {
+                Some(DirectionArg::Forward) => Direction::Forward,
+                Some(DirectionArg::Backward) => Direction::Backward,
+                None => bail!("missing --direction: a taper runs forward (r = 1 - q, lighter granules ahead) or backward (r = 1 + q)"),
+            };
+            let q = need(
+                a.q,
+                "--q",
+                "a taper needs q >= 0 (r = 1 - q forward, 1 + q backward)",
+            )?;
+            if a.masses == MassesArg::MassTaper {
+                MassProfile::MassTaper { direction, q }
+            } else {
+                MassProfile::RadiusTaper { direction, q }
+            }
+        }
+        MassesArg::Random => {
+            let what = "random masses need 0 <= sigma < 1";
+            MassProfile::Random {
+                sigma: need(a.mass_sigma, "--mass-sigma", what)?,
+            }
+        }
+    };
+    let friction = match a.friction {
+        FrictionArg::Uniform => FrictionProfile::Uniform,
+        FrictionArg::Random => {
+            let what = "random friction needs 0 <= sigma <= 1";
+            FrictionProfile::Random {
+                sigma: need(a.friction_sigma, "--friction-sigma", what)?,
+            }
+        }
+    };
+    Ok(sim::ChainMakeup {
+        masses,
+        friction,
+        seed: a.seed,
+    })
 }
 
 fn bar(len: u64, what: &str) -> ProgressBar {
@@ -227,32 +385,16 @@ fn simulate(args: &SimulateArgs) -> Result<()> {
     let progress = |done: u64, _total: u64| pb.set_position(done);
     let trace = sim::simulate_with_progress(&spec, Some(&progress))?;
     pb.finish_and_clear();
-    let s = &trace.samples;
-    let col = |f: fn(&sim::Sample) -> f64| s.iter().map(f).collect::<Vec<f64>>();
-    let table = Table::new()
-        .f64("t", col(|r| r.t))
-        .f64("energy", col(|r| r.energy))
-        .f64("kinetic", col(|r| r.kinetic))
-        .f64("potential", col(|r| r.potential))
-        .f64("dissipated", col(|r| r.dissipated))
-        .f64("pulse_energy", col(|r| r.pulse_energy))
-        .f64("back_energy", col(|r| r.back_energy))
-        .f64("k_max", col(|r| r.k_max as f64))
-        .f64("v_max", col(|r| r.v_max))
-        .f64("momentum", col(|r| r.momentum));
     let prov = store::provenance(&command_line(), false);
-    let meta = vec![
-        (
-            "granchain.provenance".to_string(),
-            serde_json::to_string(&prov)?,
-        ),
-        ("granchain.spec".to_string(), serde_json::to_string(&spec)?),
-    ];
-    store::write_parquet(&args.out, &table, meta)?;
+    let files = store::write_run(&args.out, &trace, &prov)?;
+    let names: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
     eprintln!(
-        "wrote {} ({} samples, {} granules, {} particle-steps)",
-        args.out.display(),
-        s.len(),
+        "wrote {} ({} samples, {} snapshots, {} events, {} peaks; {} granules, {} particle-steps)",
+        names.join(", "),
+        trace.samples.len(),
+        trace.snapshots.len(),
+        trace.openings.len() + trace.minima.len(),
+        trace.peaks.len(),
         spec.granules(),
         trace.stats.particle_steps
     );

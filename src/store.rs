@@ -381,3 +381,256 @@ pub fn provenance_header(p: &Provenance, params: &str) -> Vec<String> {
         format!("parameters: {params}"),
     ]
 }
+
+// ---------------------------------------------------------------------------
+// Run tables: everything a run records, as Parquet (`granchain simulate`;
+// the columns are documented in the README). Each file carries the run spec
+// and the provenance in its key-value metadata. Kept apart from the cache.
+
+/// The key-value metadata keys of a run table: the run spec (JSON), the
+/// provenance (JSON) and which table the file holds.
+pub const META_SPEC: &str = "granchain.spec";
+pub const META_PROVENANCE: &str = "granchain.provenance";
+pub const META_TABLE: &str = "granchain.table";
+
+/// One column of a run table, as read back: floats, integers or text.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunColumn {
+    F64(Vec<f64>),
+    I64(Vec<i64>),
+    Str(Vec<String>),
+}
+
+/// A run table: its columns in order and the file's key-value metadata.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RunTable {
+    pub columns: Vec<(String, RunColumn)>,
+    pub metadata: Vec<(String, String)>,
+}
+
+impl RunTable {
+    fn f64(mut self, name: &str, v: impl IntoIterator<Item = f64>) -> Self {
+        let col = RunColumn::F64(v.into_iter().collect());
+        self.columns.push((name.into(), col));
+        self
+    }
+
+    fn int(mut self, name: &str, v: impl IntoIterator<Item = usize>) -> Self {
+        let col = RunColumn::I64(v.into_iter().map(|k| k as i64).collect());
+        self.columns.push((name.into(), col));
+        self
+    }
+
+    fn str(mut self, name: &str, v: impl IntoIterator<Item = &'static str>) -> Self {
+        let col = RunColumn::Str(v.into_iter().map(String::from).collect());
+        self.columns.push((name.into(), col));
+        self
+    }
+
+    /// The column `name`, if there is one.
+    pub fn column(&self, name: &str) -> Option<&RunColumn> {
+        self.columns.iter().find(|(n, _)| n == name).map(|(_, c)| c)
+    }
+
+    /// The metadata value of `key`, if there is one.
+    pub fn meta(&self, key: &str) -> Option<&str> {
+        let kv = self.metadata.iter().find(|(k, _)| k == key);
+        kv.map(|(_, v)| v.as_str())
+    }
+}
+
+/// The tables of a run, by name (`timeseries`, `snapshots`, `events`,
+/// `peaks`): the time series always, the others when its spec asks for them
+/// (snapshot times, `record_events`, `record_peaks`).
+pub fn run_tables(trace: &Trace) -> Vec<(&'static str, RunTable)> {
+    let spec = &trace.spec;
+    let mut out = vec![("timeseries", timeseries_table(trace))];
+    if !spec.snapshot_times.is_empty() {
+        out.push(("snapshots", snapshots_table(trace)));
+    }
+    if spec.record_events {
+        out.push(("events", events_table(trace)));
+    }
+    if spec.record_peaks {
+        let p = &trace.peaks;
+        let table = RunTable::default()
+            .int("granule", p.iter().map(|r| r.granule))
+            .f64("t", p.iter().map(|r| r.t))
+            .f64("v", p.iter().map(|r| r.v));
+        out.push(("peaks", table));
+    }
+    out
+}
+
+fn timeseries_table(trace: &Trace) -> RunTable {
+    let s = &trace.samples;
+    let col = |f: fn(&crate::sim::Sample) -> f64| s.iter().map(f).collect::<Vec<f64>>();
+    RunTable::default()
+        .f64("t", col(|r| r.t))
+        .f64("energy", col(|r| r.energy))
+        .f64("kinetic", col(|r| r.kinetic))
+        .f64("potential", col(|r| r.potential))
+        .f64("dissipated", col(|r| r.dissipated))
+        .f64("pulse_energy", col(|r| r.pulse_energy))
+        .f64("back_energy", col(|r| r.back_energy))
+        .int("k_max", s.iter().map(|r| r.k_max))
+        .f64("v_max", col(|r| r.v_max))
+        .f64("width", col(|r| r.width))
+        .int("pulse_tail", s.iter().map(|r| r.pulse_tail))
+        .f64("momentum", col(|r| r.momentum))
+}
+
+/// One row per granule per snapshot (the granules the disturbance had
+/// reached, and the one after them; every other granule is at rest at 0).
+fn snapshots_table(trace: &Trace) -> RunTable {
+    let rows = || {
+        let snaps = trace.snapshots.iter().enumerate();
+        snaps.flat_map(|(i, s)| (0..s.x.len()).map(move |k| (i, s, k)))
+    };
+    RunTable::default()
+        .int("snapshot", rows().map(|(i, _, _)| i))
+        .f64("t", rows().map(|(_, s, _)| s.t))
+        .int("granule", rows().map(|(_, _, k)| k + 1))
+        .f64("x", rows().map(|(_, s, k)| s.x[k]))
+        .f64("v", rows().map(|(_, s, k)| s.v[k]))
+}
+
+/// Contact openings, then velocity minima, each in time order.
+fn events_table(trace: &Trace) -> RunTable {
+    let (o, m) = (&trace.openings, &trace.minima);
+    let kinds =
+        std::iter::repeat_n("opening", o.len()).chain(std::iter::repeat_n("minimum", m.len()));
+    let granules = o
+        .iter()
+        .map(|e| e.granule)
+        .chain(m.iter().map(|e| e.granule));
+    let times = o.iter().map(|e| e.t).chain(m.iter().map(|e| e.t));
+    let velocities = o.iter().map(|e| e.v).chain(m.iter().map(|e| e.v));
+    RunTable::default()
+        .str("kind", kinds)
+        .int("granule", granules)
+        .f64("t", times)
+        .f64("v", velocities)
+}
+
+/// The file of table `name` of a run written to `base` (`run.parquet`):
+/// `base` itself for the time series, `run.<name>.parquet` beside it for
+/// the others.
+pub fn run_table_path(base: &Path, name: &str) -> PathBuf {
+    if name == "timeseries" {
+        return base.to_path_buf();
+    }
+    let stem = base.file_stem().map(|s| s.to_string_lossy().into_owned());
+    base.with_file_name(format!("{}.{name}.parquet", stem.unwrap_or_default()))
+}
+
+/// Write every table of `trace` ([`run_tables`]) beside `base`, each with
+/// the spec, the provenance and its name in its metadata. Every table is
+/// encoded before the first file is written, and each file is written
+/// atomically. Returns the files written.
+pub fn write_run(
+    base: &Path,
+    trace: &Trace,
+    prov: &Provenance,
+) -> Result<Vec<PathBuf>, StoreError> {
+    let spec = json_of(base, &trace.spec)?;
+    let provenance = json_of(base, prov)?;
+    let mut encoded = Vec::new();
+    for (name, table) in run_tables(trace) {
+        let path = run_table_path(base, name);
+        let meta = vec![
+            (META_TABLE.to_string(), name.to_string()),
+            (META_SPEC.to_string(), spec.clone()),
+            (META_PROVENANCE.to_string(), provenance.clone()),
+        ];
+        let bytes = encode_run_table(&path, &table, meta)?;
+        encoded.push((path, bytes));
+    }
+    for (path, bytes) in &encoded {
+        write_atomic(path, bytes)?;
+    }
+    Ok(encoded.into_iter().map(|(p, _)| p).collect())
+}
+
+/// `value` as JSON, for the metadata of the table at `path`.
+fn json_of<T: Serialize>(path: &Path, value: &T) -> Result<String, StoreError> {
+    serde_json::to_string(value).map_err(|e| StoreError::Format {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+fn table_error(path: &Path, e: impl std::fmt::Display) -> StoreError {
+    StoreError::Table {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+fn encode_run_table(
+    path: &Path,
+    table: &RunTable,
+    metadata: Vec<(String, String)>,
+) -> Result<Vec<u8>, StoreError> {
+    let cols: Vec<polars::prelude::Column> = table
+        .columns
+        .iter()
+        .map(|(name, c)| {
+            let name = name.as_str().into();
+            match c {
+                RunColumn::F64(v) => polars::prelude::Column::new(name, v),
+                RunColumn::I64(v) => polars::prelude::Column::new(name, v),
+                RunColumn::Str(v) => polars::prelude::Column::new(name, v),
+            }
+        })
+        .collect();
+    let mut df = DataFrame::new_infer_height(cols).map_err(|e| table_error(path, e))?;
+    let mut buf = Vec::new();
+    ParquetWriter::new(&mut buf)
+        .with_key_value_metadata(Some(KeyValueMetadata::from_static(metadata)))
+        .finish(&mut df)
+        .map_err(|e| table_error(path, e))?;
+    Ok(buf)
+}
+
+/// Read a run table back (through polars): its float, integer and text
+/// columns and its key-value metadata.
+pub fn read_run_table(path: &Path) -> Result<RunTable, StoreError> {
+    let file = std::fs::File::open(path).map_err(|e| StoreError::Read {
+        path: path.display().to_string(),
+        source: e,
+    })?;
+    let mut reader = ParquetReader::new(file);
+    let kv = reader.get_metadata().map_err(|e| table_error(path, e))?;
+    let metadata = kv
+        .key_value_metadata()
+        .iter()
+        .flatten()
+        .map(|p| (p.key.clone(), p.value.clone().unwrap_or_default()))
+        .collect();
+    let df = reader.finish().map_err(|e| table_error(path, e))?;
+    let mut columns = Vec::new();
+    for col in df.columns() {
+        let fail = |e: PolarsError| table_error(path, e);
+        let values = match col.dtype() {
+            DataType::Float64 => {
+                RunColumn::F64(col.f64().map_err(fail)?.into_no_null_iter().collect())
+            }
+            DataType::Int64 => {
+                RunColumn::I64(col.i64().map_err(fail)?.into_no_null_iter().collect())
+            }
+            DataType::String => {
+                let s = col.str().map_err(fail)?.iter();
+                RunColumn::Str(s.map(|v| v.unwrap_or_default().to_string()).collect())
+            }
+            other => {
+                return Err(table_error(
+                    path,
+                    format!("column {} has type {other}", col.name()),
+                ))
+            }
+        };
+        columns.push((col.name().to_string(), values));
+    }
+    Ok(RunTable { columns, metadata })
+}

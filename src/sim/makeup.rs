@@ -328,8 +328,8 @@ impl ChainMakeup {
         Err(invalid_count("n_granules", len, allowed))
     }
 
-    /// The local Gershgorin bound on the squared frequency of granule k (from
-    /// 1) of a chain of `len`: `2 (kappa_{k-1} + kappa_k) / m_k`, with
+    /// The local Gershgorin bound on the squared frequency of granule k
+    /// (numbered from 1) of a chain of `len`: `2 (kappa_{k-1} + kappa_k) / m_k`, with
     /// `kappa(a) = (n-1) a^(2/n) (n E0)^((n-2)/n)` the stiffness of a contact
     /// of prefactor a at the largest overlap it can reach,
     /// `a d^n / n = E0` (closed forms of the profile, see

@@ -430,8 +430,13 @@ impl RunSpec {
         }
         let max_dt = self.max_dt();
         if self.dt > max_dt {
+            let lightest = if self.chain.uniform_masses() {
+                ""
+            } else {
+                " (with masses: at the chain's lightest, most stiffly held granule; a forward taper's last)"
+            };
             let allowed = format!(
-                "must be <= {} = 1/omega_max, half the Verlet stability limit at the largest overlap (n*E0)^(1/n)",
+                "must be <= {} = 1/omega_max, half the Verlet stability limit at the largest overlap (n*E0)^(1/n){lightest}",
                 num(max_dt)
             );
             return Err(invalid("dt", self.dt, allowed));

@@ -394,3 +394,164 @@ fn a_run_estimated_at_hours_says_so_before_it_starts() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_forward_taper_that_reaches_zero_mass_is_refused() {
+    fails(
+        "taper-q",
+        &sim(&[
+            "--n",
+            "2.5",
+            "--t-end",
+            "10",
+            "--granules",
+            "50",
+            "--masses",
+            "mass-taper",
+            "--direction",
+            "forward",
+            "--q",
+            "1",
+            "--out",
+            "r.parquet",
+        ]),
+        &[],
+        &["chain.masses.q", "q < 1"],
+    );
+    fails(
+        "taper-neg-q",
+        &sim(&[
+            "--n",
+            "2.5",
+            "--t-end",
+            "10",
+            "--masses",
+            "radius-taper",
+            "--direction",
+            "backward",
+            "--q=-0.1",
+            "--out",
+            "r.parquet",
+        ]),
+        &[],
+        &["chain.masses.q", ">= 0"],
+    );
+}
+
+#[test]
+fn random_masses_need_sigma_below_one_and_a_seed() {
+    let args = |sigma: &'static str, seed: &'static str| {
+        let mut v = sim(&["--n", "2.5", "--t-end", "10", "--masses", "random"]);
+        v.extend(["--mass-sigma", sigma, "--out", "r.parquet"]);
+        if !seed.is_empty() {
+            v.extend(["--seed", seed]);
+        }
+        v
+    };
+    fails(
+        "mass-sigma",
+        &args("1", "3"),
+        &[],
+        &["chain.masses.sigma", "sigma < 1"],
+    );
+    fails(
+        "mass-seed",
+        &args("0.2", ""),
+        &[],
+        &["chain.seed", "needs a seed"],
+    );
+}
+
+#[test]
+fn random_friction_that_would_make_a_gamma_k_negative_is_refused() {
+    fails(
+        "friction-sigma",
+        &sim(&[
+            "--n",
+            "2.5",
+            "--gamma",
+            "0.1",
+            "--t-end",
+            "10",
+            "--friction",
+            "random",
+            "--friction-sigma",
+            "1.5",
+            "--seed",
+            "1",
+            "--out",
+            "r.parquet",
+        ]),
+        &[],
+        &["chain.friction.sigma", "gamma_k", ">= 0"],
+    );
+}
+
+#[test]
+fn a_chain_option_its_profile_does_not_take_is_refused() {
+    fails(
+        "q-uniform",
+        &sim(&[
+            "--n",
+            "2.5",
+            "--t-end",
+            "10",
+            "--q",
+            "0.1",
+            "--out",
+            "r.parquet",
+        ]),
+        &[],
+        &["--q", "--masses mass-taper or radius-taper"],
+    );
+    fails(
+        "seed-uniform",
+        &sim(&[
+            "--n",
+            "2.5",
+            "--t-end",
+            "10",
+            "--seed",
+            "4",
+            "--out",
+            "r.parquet",
+        ]),
+        &[],
+        &["chain.seed", "only random profiles"],
+    );
+    fails(
+        "taper-direction",
+        &sim(&[
+            "--n",
+            "2.5",
+            "--t-end",
+            "10",
+            "--masses",
+            "mass-taper",
+            "--q",
+            "0.1",
+            "--out",
+            "r.parquet",
+        ]),
+        &[],
+        &["--direction", "forward", "backward"],
+    );
+}
+
+#[test]
+fn a_bad_chain_in_toml_is_refused_naming_the_key() {
+    let spec = "spec.toml=n = 2.5\nt_end = 10.0\n[chain]\nmasses = { profile = \"random\", sigma = 1.2 }\nseed = 3\n";
+    fails(
+        "toml-sigma",
+        &sim(&["--spec", "spec.toml", "--out", "r.parquet"]),
+        &[spec],
+        &["chain.masses.sigma"],
+    );
+    let spec = "spec.toml=n = 2.5\nt_end = 10.0\n[chain]\nmasses = { profile = \"cone\" }\n";
+    fails(
+        "toml-profile",
+        &sim(&["--spec", "spec.toml", "--out", "r.parquet"]),
+        &[spec],
+        &["invalid run spec", "cone"],
+    );
+}

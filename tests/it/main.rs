@@ -15,6 +15,7 @@ mod plot;
 mod report;
 mod robust;
 mod sim;
+mod simulate;
 mod spheres;
 mod theory;
 mod tidy;
