@@ -513,9 +513,9 @@ fn events_table(trace: &Trace) -> RunTable {
         .f64("v", velocities)
 }
 
-/// The file of table `name` of a run written to `base` (`run.parquet`):
-/// `base` itself for the time series, `run.<name>.parquet` beside it for
-/// the others.
+/// The file of table `name` of a run written to `base` (the file
+/// `simulate --out` names): `base` itself for the time series, and beside it
+/// the base's stem, a dot, `name` and the extension `.parquet` for the others.
 pub fn run_table_path(base: &Path, name: &str) -> PathBuf {
     if name == "timeseries" {
         return base.to_path_buf();
