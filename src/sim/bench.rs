@@ -3,13 +3,16 @@
 //! [`GRANULES`] granules, every one integrated from the first step (no
 //! window, no events, no observers), [`STEPS`] steps of [`DT`] at friction
 //! [`GAMMA`], on one thread; the best of [`REPEATS`] runs is taken, since on a
-//! shared machine the minimum is the kernel's own cost.
+//! shared machine the minimum is the kernel's own cost. The tapered problem
+//! is the same on a forward radius taper ([`TAPER_Q`]), which runs the
+//! kernels' heterogeneous path (per-granule masses, prefactors and friction).
 
 use std::time::Instant;
 
 use super::events::Recorder;
 use super::law::{with_law, Law, WithLaw};
-use super::scheme::{AlignedBuf, Coeffs, StepContext, Uniform, Window};
+use super::makeup::{ChainMakeup, Direction, MassProfile};
+use super::scheme::{AlignedBuf, Coeffs, Granules, HeteroArrays, StepContext, Uniform, Window};
 use super::spec::ForceLaw;
 use super::step::step;
 
@@ -18,39 +21,66 @@ pub const STEPS: u64 = 20_000;
 pub const GAMMA: f64 = 0.01;
 pub const DT: f64 = 0.01;
 pub const REPEATS: usize = 3;
+/// The tapered problem's q: a forward radius taper, `R_k = (1 - q)^(k-1)`,
+/// whose last granule has mass `e^(-0.6)` (the cost does not depend on the
+/// values, only on the per-granule arrays being read).
+pub const TAPER_Q: f64 = 1e-5;
 
 /// Wall nanoseconds per particle-step of the kernel for the Hertz law of
 /// exponent `n` on the standard problem (best of [`REPEATS`]).
 pub fn bare_kernel_ns(n: f64) -> f64 {
+    best_of(n, None)
+}
+
+/// [`bare_kernel_ns`] on the tapered problem (see [`TAPER_Q`]).
+pub fn tapered_kernel_ns(n: f64) -> f64 {
+    let taper = ChainMakeup {
+        masses: MassProfile::RadiusTaper {
+            direction: Direction::Forward,
+            q: TAPER_Q,
+        },
+        ..ChainMakeup::default()
+    };
+    let params = HeteroArrays::new(&taper.arrays(GRANULES, 1, GAMMA), DT);
+    best_of(n, Some(&params))
+}
+
+fn best_of(n: f64, chain: Option<&HeteroArrays>) -> f64 {
     (0..REPEATS)
-        .map(|_| with_law(ForceLaw::Hertz, n, Bare))
+        .map(|_| with_law(ForceLaw::Hertz, n, Bare { chain }))
         .fold(f64::INFINITY, f64::min)
 }
 
-/// One timed run of the standard problem.
-struct Bare;
+/// One timed run of the standard problem, on the uniform chain or the
+/// heterogeneous one given.
+struct Bare<'a> {
+    chain: Option<&'a HeteroArrays>,
+}
 
-impl WithLaw for Bare {
+impl WithLaw for Bare<'_> {
     type Output = f64;
     fn call<L: Law>(self, law: L) -> f64 {
-        let c = Coeffs::new(DT, GAMMA);
-        let mut x = AlignedBuf::zeros(GRANULES);
-        let mut u = AlignedBuf::zeros(GRANULES);
-        u.as_mut_slice()[0] = 1.0 / c.q;
-        let mut win = Window::new(x.as_mut_slice(), u.as_mut_slice(), GRANULES - 1);
-        let mut rec = Recorder::default();
-        let start = Instant::now();
-        let mut s = 0.0;
-        for index in 0..STEPS {
-            s += step::<L, Uniform, false>(
-                (law, Uniform),
-                &StepContext::new(c, index),
-                &mut win,
-                &mut rec,
-            );
+        match self.chain {
+            None => timed((law, Uniform)),
+            Some(p) => timed((law, p)),
         }
-        let secs = start.elapsed().as_secs_f64();
-        std::hint::black_box(s);
-        secs * 1e9 / (GRANULES as f64 * STEPS as f64)
     }
+}
+
+fn timed<L: Law, G: Granules>(lc: (L, G)) -> f64 {
+    let c = Coeffs::new(DT, GAMMA);
+    let q0 = lc.1.params().map_or(c.q, |p| p.q[0]);
+    let mut x = AlignedBuf::zeros(GRANULES);
+    let mut u = AlignedBuf::zeros(GRANULES);
+    u.as_mut_slice()[0] = 1.0 / q0;
+    let mut win = Window::new(x.as_mut_slice(), u.as_mut_slice(), GRANULES - 1);
+    let mut rec = Recorder::default();
+    let start = Instant::now();
+    let mut s = 0.0;
+    for index in 0..STEPS {
+        s += step::<L, G, false>(lc, &StepContext::new(c, index), &mut win, &mut rec);
+    }
+    let secs = start.elapsed().as_secs_f64();
+    std::hint::black_box(s);
+    secs * 1e9 / (GRANULES as f64 * STEPS as f64)
 }
