@@ -270,8 +270,16 @@ impl Cache {
     }
 }
 
+/// `git args` in the source tree this binary was built from (not the
+/// current folder, which may be any folder or another repository).
 fn git(args: &[&str]) -> Option<String> {
-    let out = Command::new("git").args(args).output().ok()?;
+    let tree = env!("CARGO_MANIFEST_DIR");
+    let out = Command::new("git")
+        .arg("-C")
+        .arg(tree)
+        .args(args)
+        .output()
+        .ok()?;
     out.status
         .success()
         .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())

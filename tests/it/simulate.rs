@@ -114,7 +114,11 @@ fn check_metadata(t: &RunTable, spec: &RunSpec, name: &str) {
     assert_eq!(t.meta(store::META_TABLE), Some(name));
     let prov: Provenance = serde_json::from_str(t.meta(store::META_PROVENANCE).unwrap()).unwrap();
     assert_eq!(prov.version, env!("CARGO_PKG_VERSION"));
-    assert!(!prov.git_commit.is_empty() && prov.command.contains("simulate"));
+    // The commit of the source tree the binary was built from, even though
+    // it ran in a scratch folder outside the repository.
+    let here = store::provenance("", false);
+    assert_eq!(prov.git_commit, here.git_commit);
+    assert!(prov.command.contains("simulate"));
 }
 
 fn check_timeseries(t: &RunTable, tr: &Trace) {
