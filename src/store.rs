@@ -381,6 +381,11 @@ impl Cache {
         hex(&h.finalize())[..32].to_string()
     }
 
+    /// The simulator's source hash this cache's keys are made with.
+    pub fn source_hash(&self) -> &str {
+        &self.source_hash
+    }
+
     pub fn path(&self, spec: &RunSpec) -> PathBuf {
         self.dir.join(format!("run-{}.arrow", self.key(spec)))
     }
@@ -880,19 +885,24 @@ fn peaks_from(c: &Columns) -> Result<Vec<Peak>, String> {
         .collect())
 }
 
-/// `git args` in the source tree this binary was built from (not the
-/// current folder, which may be any folder or another repository).
+/// `git args` in the current folder or, outside a checkout (a cluster job's
+/// folder), at the top of the checkout this program's binary was built in.
 fn git(args: &[&str]) -> Option<String> {
-    let tree = env!("CARGO_MANIFEST_DIR");
-    let out = Command::new("git")
-        .arg("-C")
-        .arg(tree)
-        .args(args)
-        .output()
-        .ok()?;
-    out.status
-        .success()
-        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+    let run = |dir: Option<&Path>, args: &[&str]| {
+        let mut c = Command::new("git");
+        if let Some(d) = dir {
+            c.arg("-C").arg(d);
+        }
+        let out = c.args(args).output().ok()?;
+        out.status
+            .success()
+            .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+    };
+    run(None, args).or_else(|| {
+        let exe = std::env::current_exe().ok()?;
+        let top = run(exe.parent(), &["rev-parse", "--show-toplevel"])?;
+        run(Some(Path::new(&top)), args)
+    })
 }
 
 /// Versions of the crates that matter, read from Cargo.lock at compile time.
@@ -944,7 +954,7 @@ fn machine() -> String {
     )
 }
 
-fn now_utc() -> String {
+pub fn now_utc() -> String {
     Command::new("date")
         .args(["-u", "+%Y-%m-%dT%H:%M:%SZ"])
         .output()
