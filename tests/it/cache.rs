@@ -82,19 +82,21 @@ fn bits(t: &Trace) -> Vec<u64> {
 }
 
 /// A short frictionless sphere run with every record list filled: samples,
-/// snapshots, contact openings, velocity minima.
+/// snapshots, contact openings, velocity minima and peaks.
 fn eventful_run() -> Trace {
     let mut s = RunSpec::new(2.5, 0.0, 80.0);
     s.dt = 0.02;
     s.record_events = true;
     s.record_minima = true;
+    s.record_peaks = true;
     s.snapshot_times = vec![10.0, 40.0, 80.0];
     let t = simulate(&s).unwrap();
     assert!(
         !t.samples.is_empty()
             && t.snapshots.len() == 3
             && !t.openings.is_empty()
-            && !t.minima.is_empty(),
+            && !t.minima.is_empty()
+            && !t.peaks.is_empty(),
         "the test run must fill every list"
     );
     t
