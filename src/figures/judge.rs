@@ -39,6 +39,17 @@ impl Judge {
         }
     }
 
+    /// The judge of stage `figure` whose runs use the time steps `dt` and
+    /// `dt2` (the extension stages: a heterogeneous chain may need a smaller
+    /// step than the mode's).
+    pub fn with_steps(figure: &str, dt: f64, dt2: f64) -> Judge {
+        Judge {
+            figure: figure.into(),
+            dt,
+            dt2,
+        }
+    }
+
     /// Starts the claim `id`, measured as `definition` says.
     pub fn claim(&self, id: &str, definition: impl Into<String>) -> Measure<'_> {
         Measure {
@@ -127,6 +138,16 @@ impl Measure<'_> {
                 source: "fit window: the fit could not be repeated on a shifted or shrunk window (too few points)".into(),
                 value: f64::NAN,
             },
+        });
+        self
+    }
+
+    /// The ensemble standard error of the value (over `seeds` realisations),
+    /// added in quadrature to the time-step difference.
+    pub fn ensemble(mut self, standard_error: f64, seeds: usize) -> Self {
+        self.parts.push(TolerancePart {
+            source: format!("ensemble: standard error of the mean over {seeds} seeds"),
+            value: standard_error,
         });
         self
     }

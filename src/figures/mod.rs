@@ -13,6 +13,10 @@
 //! header, and [`mode_notes`] derives what a mode changes from them.
 
 pub mod energy_decay;
+pub mod ext01_taper;
+pub mod ext02_mass_disorder;
+pub mod ext03_friction_disorder;
+pub mod ext_common;
 pub mod fig01_energy;
 pub mod fig02_scaling;
 pub mod fig03_corrected;
@@ -161,6 +165,10 @@ pub fn registry() -> Vec<&'static dyn Stage> {
         &fig09_scaling::Fig09,
         &fig10_vb_t::Fig10,
         &theory_stage::TheoryStage,
+        // Beyond the paper.
+        &ext01_taper::Ext01,
+        &ext02_mass_disorder::Ext02,
+        &ext03_friction_disorder::Ext03,
     ]
 }
 
