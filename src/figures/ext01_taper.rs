@@ -146,7 +146,10 @@ fn dir_word(d: Direction) -> &'static str {
 
 fn configs(p: &Params) -> Vec<Config> {
     let mut out = vec![Config::uniform()];
-    for (kind, qs) in [(TaperKind::Mass, p.mass_qs), (TaperKind::Radius, p.radius_qs)] {
+    for (kind, qs) in [
+        (TaperKind::Mass, p.mass_qs),
+        (TaperKind::Radius, p.radius_qs),
+    ] {
         for dir in [Direction::Forward, Direction::Backward] {
             for &q in qs {
                 out.push(Config {
@@ -161,7 +164,10 @@ fn configs(p: &Params) -> Vec<Config> {
 /// The claims' configurations: the largest q of each taper.
 fn claimed(p: &Params) -> Vec<Config> {
     let mut out = Vec::new();
-    for (kind, qs) in [(TaperKind::Mass, p.mass_qs), (TaperKind::Radius, p.radius_qs)] {
+    for (kind, qs) in [
+        (TaperKind::Mass, p.mass_qs),
+        (TaperKind::Radius, p.radius_qs),
+    ] {
         for dir in [Direction::Forward, Direction::Backward] {
             if let Some(&q) = qs.last() {
                 out.push(Config {
@@ -185,7 +191,10 @@ struct Measured {
 
 fn measure(free: &Trace, damped: &Trace, k_hi: usize) -> Measured {
     let get = |tr: &Trace| -> (Vec<f64>, Vec<f64>) {
-        (1..=k_hi).map(|k| ec::peak(tr, k)).map(|(t, v)| (v, t)).unzip()
+        (1..=k_hi)
+            .map(|k| ec::peak(tr, k))
+            .map(|(t, v)| (v, t))
+            .unzip()
     };
     let (v0, t0) = get(free);
     let (vg, tg) = get(damped);
@@ -224,7 +233,12 @@ fn result(set: &RunSet, c: Config, p: &Params, mode: Mode) -> Result<ChainResult
     let free = c.specs(0.0, p, mode);
     let damped = c.specs(p.gamma, p, mode);
     let get = |s: &RunSpec| set.get(STAGE, s);
-    let (f1, f2, d1, d2) = (get(&free[0])?, get(&free[1])?, get(&damped[0])?, get(&damped[1])?);
+    let (f1, f2, d1, d2) = (
+        get(&free[0])?,
+        get(&free[1])?,
+        get(&damped[0])?,
+        get(&damped[1])?,
+    );
     Ok(ChainResult {
         config: c,
         dt: (free[0].dt, free[1].dt),
@@ -261,7 +275,10 @@ impl Stage for Ext01 {
             .collect::<Result<_, _>>()?;
         let mut claims = Vec::new();
         for c in claimed(&p) {
-            let r = results.iter().find(|r| r.config == c).expect("claimed is in configs");
+            let r = results
+                .iter()
+                .find(|r| r.config == c)
+                .expect("claimed is in configs");
             claims.extend(taper_claims(r, &p)?);
         }
         claims.extend(uniform_claims(&results[0], &p));
@@ -304,9 +321,16 @@ fn taper_claims(r: &ChainResult, p: &Params) -> Result<Vec<Claim>, FigureError> 
         .values(both(r, |m| log_slope(&m.v0, p.window) / g.ln()))
         .near(1.0, 0.1, "the BCA's growth rate per granule; 10 % allows for a pulse still forming over the window");
     let level = j
-        .claim(&format!("ext01.{name}.level"), format!("{what}, gamma = 0: v_k / v_k^BCA at granule k = {hi}."))
+        .claim(
+            &format!("ext01.{name}.level"),
+            format!("{what}, gamma = 0: v_k / v_k^BCA at granule k = {hi}."),
+        )
         .values(both(r, |m| m.v0[hi - 1] / b[hi - 1].velocity))
-        .near(1.0, 0.05, "the BCA's level, reported to be quantitatively accurate: 5 %");
+        .near(
+            1.0,
+            0.05,
+            "the BCA's level, reported to be quantitatively accurate: 5 %",
+        );
     let bca_dt = b[hi - 1].arrival_time - b[lo - 1].arrival_time;
     let clock = j
         .claim(&format!("ext01.{name}.clock"), format!("{what}, gamma = 0: (t_{hi} - t_{lo}) of the velocity peaks, divided by the BCA's hand-over clock sum tau_j/2 over the same granules (the sequential clock is twice it)."))
@@ -329,7 +353,10 @@ fn uniform_claims(r: &ChainResult, p: &Params) -> Vec<Claim> {
     let b = &r.bca;
     let bca_loss = 1.0 - b[hi - 1].velocity_friction / b[hi - 1].velocity;
     let sim_loss = |m: &Measured| 1.0 - m.vg[hi - 1] / m.v0[hi - 1];
-    let what = format!("uniform chain: friction loss 1 - v_k(gamma)/v_k(0) at granule k = {hi}, gamma = {}", p.gamma);
+    let what = format!(
+        "uniform chain: friction loss 1 - v_k(gamma)/v_k(0) at granule k = {hi}, gamma = {}",
+        p.gamma
+    );
     let bca = j
         .claim("ext01.uniform.friction_bca", format!("{what}, divided by the BCA's first-order loss (epsilon = gamma tau (n+1)/(n+2) per collision)."))
         .values(both(r, |m| sim_loss(m) / bca_loss))
@@ -346,7 +373,18 @@ fn uniform_claims(r: &ChainResult, p: &Params) -> Vec<Claim> {
 
 fn table(results: &[ChainResult]) -> crate::table::Table {
     let mut t = LongTable::new(&[
-        "k", "q", "gamma", "dt", "v_sim", "t_sim", "v_sim_gamma", "t_sim_gamma", "v_bca", "v_bca_gamma", "t_bca_handover", "t_bca_sequential",
+        "k",
+        "q",
+        "gamma",
+        "dt",
+        "v_sim",
+        "t_sim",
+        "v_sim_gamma",
+        "t_sim_gamma",
+        "v_bca",
+        "v_bca_gamma",
+        "t_bca_handover",
+        "t_bca_sequential",
     ]);
     for r in results {
         let m = &r.m.0;
@@ -354,8 +392,18 @@ fn table(results: &[ChainResult]) -> crate::table::Table {
             t.push(
                 &r.config.name(),
                 &[
-                    b.k as f64, r.config.q(), 0.0, r.dt.0, m.v0[i], m.t0[i], m.vg[i], m.tg[i],
-                    b.velocity, b.velocity_friction, b.arrival_time, b.sequential_time,
+                    b.k as f64,
+                    r.config.q(),
+                    0.0,
+                    r.dt.0,
+                    m.v0[i],
+                    m.t0[i],
+                    m.vg[i],
+                    m.tg[i],
+                    b.velocity,
+                    b.velocity_friction,
+                    b.arrival_time,
+                    b.sequential_time,
                 ],
             );
         }
@@ -365,10 +413,24 @@ fn table(results: &[ChainResult]) -> crate::table::Table {
 }
 
 fn figure(results: &[ChainResult], p: &Params) -> Figure {
-    let mut pa = Panel::new("(a) mass tapers, gamma = 0", "granule k", "peak velocity v_k").with_log_y();
-    let mut pb = Panel::new("(b) radius tapers, gamma = 0", "granule k", "peak velocity v_k").with_log_y();
+    let mut pa = Panel::new(
+        "(a) mass tapers, gamma = 0",
+        "granule k",
+        "peak velocity v_k",
+    )
+    .with_log_y();
+    let mut pb = Panel::new(
+        "(b) radius tapers, gamma = 0",
+        "granule k",
+        "peak velocity v_k",
+    )
+    .with_log_y();
     let mut pc = Panel::new("(c) peak time, largest q", "granule k", "t_k");
-    let mut pd = Panel::new(format!("(d) friction factor v_k(gamma)/v_k(0), gamma = {}", p.gamma), "granule k", "v_k(gamma) / v_k(0)");
+    let mut pd = Panel::new(
+        format!("(d) friction factor v_k(gamma)/v_k(0), gamma = {}", p.gamma),
+        "granule k",
+        "v_k(gamma) / v_k(0)",
+    );
     let claimed = claimed(p);
     for (i, r) in results.iter().enumerate() {
         let ks: Vec<f64> = r.bca.iter().map(|b| b.k as f64).collect();
@@ -379,23 +441,69 @@ fn figure(results: &[ChainResult], p: &Params) -> Figure {
             Some((TaperKind::Radius, _, _)) => &mut pb,
             _ => &mut pa,
         };
-        layout::push(panel, Series::new(r.config.label(), pts(m.v0.clone()), Style::Points(layout::marker(i)), i));
+        layout::push(
+            panel,
+            Series::new(
+                r.config.label(),
+                pts(m.v0.clone()),
+                Style::Points(layout::marker(i)),
+                i,
+            ),
+        );
         layout::push(panel, Series::new("", bca_v, Style::Dashed, i));
         if r.config.taper.is_none() || claimed.contains(&r.config) {
-            layout::push(&mut pc, Series::new(r.config.label(), pts(m.t0.clone()), Style::Points(layout::marker(i)), i));
-            layout::push(&mut pc, Series::new("", pts(r.bca.iter().map(|b| b.arrival_time).collect()), Style::Dashed, i));
+            layout::push(
+                &mut pc,
+                Series::new(
+                    r.config.label(),
+                    pts(m.t0.clone()),
+                    Style::Points(layout::marker(i)),
+                    i,
+                ),
+            );
+            layout::push(
+                &mut pc,
+                Series::new(
+                    "",
+                    pts(r.bca.iter().map(|b| b.arrival_time).collect()),
+                    Style::Dashed,
+                    i,
+                ),
+            );
             let f = m.vg.iter().zip(&m.v0).map(|(a, b)| a / b).collect();
-            layout::push(&mut pd, Series::new(r.config.label(), pts(f), Style::Points(layout::marker(i)), i));
-            let fb = r.bca.iter().map(|b| b.velocity_friction / b.velocity).collect();
+            layout::push(
+                &mut pd,
+                Series::new(
+                    r.config.label(),
+                    pts(f),
+                    Style::Points(layout::marker(i)),
+                    i,
+                ),
+            );
+            let fb = r
+                .bca
+                .iter()
+                .map(|b| b.velocity_friction / b.velocity)
+                .collect();
             layout::push(&mut pd, Series::new("", pts(fb), Style::Dashed, i));
         }
         if r.config.taper.is_none() {
             let law = m.t0.iter().map(|&t| paper_factor(p.gamma, t)).collect();
-            layout::push(&mut pd, Series::new("uniform: paper e^{-n gamma t/(n+2)}", pts(law), Style::Dotted, i));
+            layout::push(
+                &mut pd,
+                Series::new(
+                    "uniform: paper e^{-n gamma t/(n+2)}",
+                    pts(law),
+                    Style::Dotted,
+                    i,
+                ),
+            );
         }
     }
     for panel in [&mut pa, &mut pb, &mut pc, &mut pd] {
-        panel.notes.push("symbols: simulation; dashed: BCA (c: hand-over clock)".into());
+        panel
+            .notes
+            .push("symbols: simulation; dashed: BCA (c: hand-over clock)".into());
     }
     layout::two_by_two(vec![pa, pb, pc, pd])
 }

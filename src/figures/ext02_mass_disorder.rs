@@ -44,14 +44,20 @@ pub const PARAMS: PerMode<Params> = PerMode {
     full: Params {
         sigmas: &[0.1, 0.3],
         gamma: 0.01,
-        seeds: Seeds { first: 0, count: 64 },
+        seeds: Seeds {
+            first: 0,
+            count: 64,
+        },
         t_end: 60.0,
         k_probe: 40,
     },
     quick: Params {
         sigmas: &[0.1, 0.3],
         gamma: 0.01,
-        seeds: Seeds { first: 0, count: 64 },
+        seeds: Seeds {
+            first: 0,
+            count: 64,
+        },
         t_end: 60.0,
         k_probe: 40,
     },
@@ -90,7 +96,9 @@ fn seeds_of(sigma: f64, p: &Params) -> Vec<u64> {
 }
 
 fn all_sigmas(p: &Params) -> Vec<f64> {
-    std::iter::once(0.0).chain(p.sigmas.iter().copied()).collect()
+    std::iter::once(0.0)
+        .chain(p.sigmas.iter().copied())
+        .collect()
 }
 
 /// One pair of time steps for the whole stage: the smallest any chain needs.
@@ -122,12 +130,22 @@ struct Ensemble {
     traces: Vec<Arc<Trace>>,
 }
 
-fn ensemble(set: &RunSet, sigma: f64, gamma: f64, dt: f64, p: &Params) -> Result<Ensemble, FigureError> {
+fn ensemble(
+    set: &RunSet,
+    sigma: f64,
+    gamma: f64,
+    dt: f64,
+    p: &Params,
+) -> Result<Ensemble, FigureError> {
     let traces = seeds_of(sigma, p)
         .into_iter()
         .map(|seed| set.get(STAGE, &spec(sigma, seed, gamma, dt, p)))
         .collect::<Result<_, _>>()?;
-    Ok(Ensemble { sigma, gamma, traces })
+    Ok(Ensemble {
+        sigma,
+        gamma,
+        traces,
+    })
 }
 
 impl Ensemble {
@@ -139,11 +157,19 @@ impl Ensemble {
     /// `f` of the samples, averaged over the chains at each sample time
     /// (every chain has the same sample times).
     fn series(&self, f: impl Fn(&Sample) -> f64) -> Vec<(f64, MeanSe)> {
-        let len = self.traces.iter().map(|t| t.samples.len()).min().unwrap_or(0);
+        let len = self
+            .traces
+            .iter()
+            .map(|t| t.samples.len())
+            .min()
+            .unwrap_or(0);
         (0..len)
             .map(|i| {
                 let t = self.traces[0].samples[i].t;
-                (t, ec::mean_se(self.traces.iter().map(|tr| f(&tr.samples[i]))))
+                (
+                    t,
+                    ec::mean_se(self.traces.iter().map(|tr| f(&tr.samples[i]))),
+                )
             })
             .collect()
     }
@@ -192,7 +218,10 @@ fn all(set: &RunSet, p: &Params, mode: Mode) -> Result<All, FigureError> {
     let mut ens = Vec::new();
     for &sigma in &all_sigmas(p) {
         let pair = |g: f64| -> Result<(Ensemble, Ensemble), FigureError> {
-            Ok((ensemble(set, sigma, g, dt.0, p)?, ensemble(set, sigma, g, dt.1, p)?))
+            Ok((
+                ensemble(set, sigma, g, dt.0, p)?,
+                ensemble(set, sigma, g, dt.1, p)?,
+            ))
         };
         ens.push([pair(0.0)?, pair(p.gamma)?]);
     }
@@ -240,8 +269,17 @@ impl Stage for Ext02 {
             notes,
             ..base_meta(self.id(), file!(), mode)
         };
-        let meta = FigureMeta { dt: a.dt.0, dt2: a.dt.1, ..meta };
-        Ok(StageOutput::new(table(&a, &p), figure(&a, &p), meta, claims))
+        let meta = FigureMeta {
+            dt: a.dt.0,
+            dt2: a.dt.1,
+            ..meta
+        };
+        Ok(StageOutput::new(
+            table(&a, &p),
+            figure(&a, &p),
+            meta,
+            claims,
+        ))
     }
 }
 
@@ -256,11 +294,18 @@ fn claims(a: &All, p: &Params) -> Result<Vec<Claim>, FigureError> {
     let u_peak = vk(&u_free.0).mean;
     for (i, &sigma) in all_sigmas(p).iter().enumerate() {
         let [free, damped] = &a.ens[i];
-        let (r1, r2) = (pulse_rate(&free.0, &damped.0, p), pulse_rate(&free.1, &damped.1, p));
+        let (r1, r2) = (
+            pulse_rate(&free.0, &damped.0, p),
+            pulse_rate(&free.1, &damped.1, p),
+        );
         let c = j
             .claim(&format!("ext02.pulse_rate.{}", tag(sigma)), format!("sigma = {sigma}: r = -ln <E_p(t; sigma, gamma)/E_p(t; sigma, 0)> / (gamma t) at t = {}, gamma = {}, the ratio taken chain by chain over {} chain(s).", p.t_end, p.gamma, r1.count))
             .values((r1.mean, r2.mean));
-        let c = if sigma > 0.0 { c.ensemble(r1.se, r1.count) } else { c };
+        let c = if sigma > 0.0 {
+            c.ensemble(r1.se, r1.count)
+        } else {
+            c
+        };
         out.push(predicted(
             c.near(r_pred, 0.05 * r_pred, "the paper's first-order law: 5 %"),
             "factorisation E_p(t; sigma, gamma) = E_p(t; sigma, 0) e^{-r gamma t} with r = 2n/(n+2), the paper's pulse-energy decay rate (eq:timedep)",
@@ -300,12 +345,16 @@ fn findings(a: &All, p: &Params) -> Result<Vec<String>, FigureError> {
         let back0 = free.0.stat(|t| final_value(t, |s| s.back_energy));
         let backg = damped.0.stat(|t| final_value(t, |s| s.back_energy));
         let v = free.0.stat(|t| ec::peak(t, p.k_probe).1);
+        let of_e0 = |m: MeanSe| MeanSe {
+            mean: m.mean / runs::E0,
+            se: m.se / runs::E0,
+            ..m
+        };
         out.push(format!(
-            "sigma = {sigma}: measured r = {} +- {} (prediction {}); at t = {} the backscattered energy is {} +- {} of E0 without friction and {} +- {} with friction; the peak velocity at granule {} is {} +- {}.",
-            ec::sig3(r.mean), ec::sig3(r.se), ec::sig3(r_pred), p.t_end,
-            ec::sig3(back0.mean / runs::E0), ec::sig3(back0.se / runs::E0),
-            ec::sig3(backg.mean / runs::E0), ec::sig3(backg.se / runs::E0),
-            p.k_probe, ec::sig3(v.mean), ec::sig3(v.se)
+            "sigma = {sigma}: measured r = {} (prediction {}); at t = {} the backscattered energy is {} of E0 without friction and {} with friction; the peak velocity at granule {} is {}.",
+            ec::pm(&r), ec::sig3(r_pred), p.t_end,
+            ec::pm(&of_e0(back0)), ec::pm(&of_e0(backg)),
+            p.k_probe, ec::pm(&v)
         ));
     }
     Ok(out)
@@ -314,7 +363,10 @@ fn findings(a: &All, p: &Params) -> Result<Vec<String>, FigureError> {
 fn budget(p: &Params, mode: Mode, specs: &[RunSpec]) -> String {
     let t_full = runs::DURATIONS.full.t_frictionless;
     let dt = steps(p, mode).0;
-    let big = Params { t_end: t_full, ..*p };
+    let big = Params {
+        t_end: t_full,
+        ..*p
+    };
     let sigma = p.sigmas.last().copied().unwrap_or(0.0);
     let seeds = 1000;
     let runs = seeds * 2 * 2 * p.sigmas.len();
@@ -327,13 +379,22 @@ fn table(a: &All, p: &Params) -> Table {
     for [free, damped] in &a.ens {
         for e in [&free.0, &damped.0] {
             for (x, m) in e.peaks(p.k_probe) {
-                t.push(&format!("peak_velocity {}", e.label()), &[e.sigma, e.gamma, x, m.mean, m.se, m.count as f64]);
+                t.push(
+                    &format!("peak_velocity {}", e.label()),
+                    &[e.sigma, e.gamma, x, m.mean, m.se, m.count as f64],
+                );
             }
             for (x, m) in e.series(|s| s.pulse_energy) {
-                t.push(&format!("pulse_energy {}", e.label()), &[e.sigma, e.gamma, x, m.mean, m.se, m.count as f64]);
+                t.push(
+                    &format!("pulse_energy {}", e.label()),
+                    &[e.sigma, e.gamma, x, m.mean, m.se, m.count as f64],
+                );
             }
             for (x, m) in e.series(|s| s.back_energy) {
-                t.push(&format!("back_energy {}", e.label()), &[e.sigma, e.gamma, x, m.mean, m.se, m.count as f64]);
+                t.push(
+                    &format!("back_energy {}", e.label()),
+                    &[e.sigma, e.gamma, x, m.mean, m.se, m.count as f64],
+                );
             }
         }
     }
@@ -343,9 +404,24 @@ fn table(a: &All, p: &Params) -> Table {
 }
 
 fn figure(a: &All, p: &Params) -> crate::plot::Figure {
-    let mut pa = Panel::new("(a) peak velocity, gamma = 0 and gamma > 0", "granule k", "<v_k>").with_log_y();
-    let mut pb = Panel::new("(b) pulse energy against pulse position", "<k_max(t)>", "<E_p>").with_log_y();
-    let mut pc = Panel::new("(c) factorisation: E_p(gamma)/E_p(0) (same seed)", "t", "<E_p(t; gamma) / E_p(t; 0)>").with_log_y();
+    let mut pa = Panel::new(
+        "(a) peak velocity, gamma = 0 and gamma > 0",
+        "granule k",
+        "<v_k>",
+    )
+    .with_log_y();
+    let mut pb = Panel::new(
+        "(b) pulse energy against pulse position",
+        "<k_max(t)>",
+        "<E_p>",
+    )
+    .with_log_y();
+    let mut pc = Panel::new(
+        "(c) factorisation: E_p(gamma)/E_p(0) (same seed)",
+        "t",
+        "<E_p(t; gamma) / E_p(t; 0)>",
+    )
+    .with_log_y();
     let mut pd = Panel::new("(d) backscattered energy", "t", "<E_back> / E0");
     let mut color = 0;
     for [free, damped] in &a.ens {
@@ -353,26 +429,58 @@ fn figure(a: &All, p: &Params) -> crate::plot::Figure {
             ec::push_band(&mut pa, &e.label(), &e.peaks(p.k_probe), color);
             let k = e.series(|s| s.k_max as f64);
             let ep = e.series(|s| s.pulse_energy);
-            let pts: Vec<(f64, MeanSe)> = k.iter().zip(&ep).map(|((_, k), (_, m))| (k.mean, *m)).collect();
-            ec::push_band(&mut pb, &e.label(), &layout::thinned(&pts, 40).copied().collect::<Vec<_>>(), color);
+            let pts: Vec<(f64, MeanSe)> = k
+                .iter()
+                .zip(&ep)
+                .map(|((_, k), (_, m))| (k.mean, *m))
+                .collect();
+            ec::push_band(
+                &mut pb,
+                &e.label(),
+                &layout::thinned(&pts, 40).copied().collect::<Vec<_>>(),
+                color,
+            );
             let back: Vec<(f64, MeanSe)> = e.series(|s| s.back_energy / runs::E0);
-            ec::push_band(&mut pd, &e.label(), &layout::thinned(&back, 40).copied().collect::<Vec<_>>(), color);
+            ec::push_band(
+                &mut pd,
+                &e.label(),
+                &layout::thinned(&back, 40).copied().collect::<Vec<_>>(),
+                color,
+            );
             color += 1;
         }
-        let len = free.0.traces[0].samples.len().min(damped.0.traces[0].samples.len());
+        let len = free.0.traces[0]
+            .samples
+            .len()
+            .min(damped.0.traces[0].samples.len());
         let ratio: Vec<(f64, MeanSe)> = (0..len)
             .map(|i| {
                 let t = free.0.traces[0].samples[i].t;
-                let r = free.0.traces.iter().zip(&damped.0.traces).map(|(f, d)| d.samples[i].pulse_energy / f.samples[i].pulse_energy);
+                let r = free
+                    .0
+                    .traces
+                    .iter()
+                    .zip(&damped.0.traces)
+                    .map(|(f, d)| d.samples[i].pulse_energy / f.samples[i].pulse_energy);
                 (t, ec::mean_se(r))
             })
             .collect();
-        ec::push_band(&mut pc, &format!("sigma = {}", free.0.sigma), &layout::thinned(&ratio, 40).copied().collect::<Vec<_>>(), color);
+        ec::push_band(
+            &mut pc,
+            &format!("sigma = {}", free.0.sigma),
+            &layout::thinned(&ratio, 40).copied().collect::<Vec<_>>(),
+            color,
+        );
         color += 1;
     }
     if let Ok(r) = theory::energy_decay_rate(ec::N) {
-        let law = layout::grid(0.0, p.t_end, 50).map(|t| (t, (-r * p.gamma * t).exp())).collect();
-        layout::push(&mut pc, Series::new("e^{-(10/9) gamma t}", law, Style::Dashed, color));
+        let law = layout::grid(0.0, p.t_end, 50)
+            .map(|t| (t, (-r * p.gamma * t).exp()))
+            .collect();
+        layout::push(
+            &mut pc,
+            Series::new("e^{-(10/9) gamma t}", law, Style::Dashed, color),
+        );
     }
     layout::two_by_two(vec![pa, pb, pc, pd])
 }

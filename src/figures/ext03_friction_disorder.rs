@@ -46,7 +46,10 @@ pub const PARAMS: PerMode<Params> = PerMode {
     full: Params {
         sigmas: &[0.5, 1.0],
         gamma: 0.02,
-        seeds: Seeds { first: 0, count: 64 },
+        seeds: Seeds {
+            first: 0,
+            count: 64,
+        },
         gamma_t_end: 4.0,
         gamma_t_vb: 2.0,
         gamma_t_local: (1.0, 3.5),
@@ -54,7 +57,10 @@ pub const PARAMS: PerMode<Params> = PerMode {
     quick: Params {
         sigmas: &[0.5, 1.0],
         gamma: 0.02,
-        seeds: Seeds { first: 0, count: 64 },
+        seeds: Seeds {
+            first: 0,
+            count: 64,
+        },
         gamma_t_end: 4.0,
         gamma_t_vb: 2.0,
         gamma_t_local: (1.0, 3.5),
@@ -72,7 +78,9 @@ pub const PARAMS: PerMode<Params> = PerMode {
 const STAGE: &str = "ext03";
 
 fn all_sigmas(p: &Params) -> Vec<f64> {
-    std::iter::once(0.0).chain(p.sigmas.iter().copied()).collect()
+    std::iter::once(0.0)
+        .chain(p.sigmas.iter().copied())
+        .collect()
 }
 
 fn seeds_of(sigma: f64, p: &Params) -> Vec<u64> {
@@ -151,13 +159,26 @@ impl Ensemble {
     }
 }
 
-fn ensemble(set: &RunSet, sigma: f64, dt: f64, p: &Params, a0: f64) -> Result<Ensemble, FigureError> {
+fn ensemble(
+    set: &RunSet,
+    sigma: f64,
+    dt: f64,
+    p: &Params,
+    a0: f64,
+) -> Result<Ensemble, FigureError> {
     let traces: Vec<Arc<Trace>> = seeds_of(sigma, p)
         .into_iter()
         .map(|seed| set.get(STAGE, &spec(sigma, seed, dt, p)))
         .collect::<Result<_, _>>()?;
-    let ones = traces.iter().map(|t| one(t, p, a0)).collect::<Result<_, _>>()?;
-    Ok(Ensemble { sigma, traces, ones })
+    let ones = traces
+        .iter()
+        .map(|t| one(t, p, a0))
+        .collect::<Result<_, _>>()?;
+    Ok(Ensemble {
+        sigma,
+        traces,
+        ones,
+    })
 }
 
 fn tag(sigma: f64) -> String {
@@ -174,7 +195,11 @@ impl Stage for Ext03 {
         let (dt, dt2) = steps(&p, mode);
         all_sigmas(&p)
             .iter()
-            .flat_map(|&sigma| seeds_of(sigma, &p).into_iter().map(move |seed| (sigma, seed)))
+            .flat_map(|&sigma| {
+                seeds_of(sigma, &p)
+                    .into_iter()
+                    .map(move |seed| (sigma, seed))
+            })
             .flat_map(|(sigma, seed)| [spec(sigma, seed, dt, &p), spec(sigma, seed, dt2, &p)])
             .collect()
     }
@@ -185,7 +210,12 @@ impl Stage for Ext03 {
         let dt = steps(&p, mode);
         let ens: Vec<(Ensemble, Ensemble)> = all_sigmas(&p)
             .into_iter()
-            .map(|s| Ok((ensemble(set, s, dt.0, &p, a0)?, ensemble(set, s, dt.1, &p, a0)?)))
+            .map(|s| {
+                Ok((
+                    ensemble(set, s, dt.0, &p, a0)?,
+                    ensemble(set, s, dt.1, &p, a0)?,
+                ))
+            })
             .collect::<Result<_, FigureError>>()?;
         let claims = claims(&ens, dt, &p);
         let specs = self.runs(mode);
@@ -201,8 +231,17 @@ impl Stage for Ext03 {
             notes,
             ..base_meta(self.id(), file!(), mode)
         };
-        let meta = FigureMeta { dt: dt.0, dt2: dt.1, ..meta };
-        Ok(StageOutput::new(table(&ens, &p), figure(&ens, &p), meta, claims))
+        let meta = FigureMeta {
+            dt: dt.0,
+            dt2: dt.1,
+            ..meta
+        };
+        Ok(StageOutput::new(
+            table(&ens, &p),
+            figure(&ens, &p),
+            meta,
+            claims,
+        ))
     }
 }
 
@@ -250,12 +289,16 @@ fn findings(ens: &[(Ensemble, Ensemble)], p: &Params) -> Vec<String> {
     for (e, _) in ens {
         let (en, vb) = (e.stat(|o| o.energy), e.stat(|o| o.vb));
         let mut s = format!(
-            "sigma = {}: <E>/law at gamma t = {} is {} +- {}; <v_b>/eq:vbhertz at gamma t = {} is {} +- {}",
-            e.sigma, p.gamma_t_end, ec::sig3(en.mean), ec::sig3(en.se), p.gamma_t_vb, ec::sig3(vb.mean), ec::sig3(vb.se)
+            "sigma = {}: <E>/law at gamma t = {} is {}; <v_b>/eq:vbhertz at gamma t = {} is {}",
+            e.sigma,
+            p.gamma_t_end,
+            ec::pm(&en),
+            p.gamma_t_vb,
+            ec::pm(&vb)
         );
         if e.sigma > 0.0 {
             let l = e.stat(|o| o.local);
-            s.push_str(&format!("; local-law slope/mean {} +- {}", ec::sig3(l.mean), ec::sig3(l.se)));
+            s.push_str(&format!("; local-law slope/mean {}", ec::pm(&l)));
         }
         s.push('.');
         out.push(s);
@@ -266,7 +309,10 @@ fn findings(ens: &[(Ensemble, Ensemble)], p: &Params) -> Vec<String> {
 fn budget(p: &Params, mode: Mode, specs: &[RunSpec]) -> String {
     let gt_full = runs::DURATIONS.full.gamma_t_end;
     let dt = steps(p, mode).0;
-    let big = Params { gamma_t_end: gt_full, ..*p };
+    let big = Params {
+        gamma_t_end: gt_full,
+        ..*p
+    };
     let seeds = 1000;
     let runs = seeds * 2 * p.sigmas.len();
     let sigma = p.sigmas.last().copied().unwrap_or(0.0);
@@ -280,7 +326,10 @@ fn energy_series(e: &Ensemble, p: &Params) -> Result<Vec<(f64, MeanSe)>, FigureE
         .map(|i| {
             let t = e.traces[0].samples[i].t;
             let law = runs::E0 * (-rate * p.gamma * t).exp();
-            (p.gamma * t, ec::mean_se(e.traces.iter().map(|tr| tr.samples[i].energy / law)))
+            (
+                p.gamma * t,
+                ec::mean_se(e.traces.iter().map(|tr| tr.samples[i].energy / law)),
+            )
         })
         .collect())
 }
@@ -288,10 +337,16 @@ fn energy_series(e: &Ensemble, p: &Params) -> Result<Vec<(f64, MeanSe)>, FigureE
 /// |v_b| of granule k averaged over the chains, at the mean ejection time.
 fn vb_series(e: &Ensemble) -> Vec<(f64, MeanSe, MeanSe)> {
     let lists: Vec<_> = e.traces.iter().map(|t| sc::ejections(t).1).collect();
-    let k_max = lists.iter().filter_map(|l| l.last().map(|x| x.granule)).min().unwrap_or(0);
+    let k_max = lists
+        .iter()
+        .filter_map(|l| l.last().map(|x| x.granule))
+        .min()
+        .unwrap_or(0);
     (1..=k_max)
         .map(|k| {
-            let find = |l: &Vec<crate::analysis::ejection::Ejection>| l.iter().find(|x| x.granule == k).copied();
+            let find = |l: &Vec<crate::analysis::ejection::Ejection>| {
+                l.iter().find(|x| x.granule == k).copied()
+            };
             let t = ec::mean_se(lists.iter().filter_map(find).map(|x| x.t));
             let v = ec::mean_se(lists.iter().filter_map(find).map(|x| x.v.abs()));
             (k as f64, t, v)
@@ -303,10 +358,16 @@ fn table(ens: &[(Ensemble, Ensemble)], p: &Params) -> Table {
     let mut t = LongTable::new(&["sigma", "x", "mean", "se", "chains"]);
     for (e, _) in ens {
         for (x, m) in energy_series(e, p).unwrap_or_default() {
-            t.push("energy_over_law(gamma t)", &[e.sigma, x, m.mean, m.se, m.count as f64]);
+            t.push(
+                "energy_over_law(gamma t)",
+                &[e.sigma, x, m.mean, m.se, m.count as f64],
+            );
         }
         for (k, tm, v) in vb_series(e) {
-            t.push("ejection_time(k)", &[e.sigma, k, tm.mean, tm.se, tm.count as f64]);
+            t.push(
+                "ejection_time(k)",
+                &[e.sigma, k, tm.mean, tm.se, tm.count as f64],
+            );
             t.push("abs_vb(k)", &[e.sigma, k, v.mean, v.se, v.count as f64]);
         }
     }
@@ -316,16 +377,42 @@ fn table(ens: &[(Ensemble, Ensemble)], p: &Params) -> Table {
 }
 
 fn figure(ens: &[(Ensemble, Ensemble)], p: &Params) -> Figure {
-    let mut pa = Panel::new("(a) mean energy over the <gamma> law", "gamma t", "<E> / (E0 e^{-(10/9) <gamma> t})");
-    let mut pb = Panel::new("(b) backscattering velocity", "mean ejection time t", "<|v_b|>").with_log_y();
-    let mut pc = Panel::new("(c) per granule: v_b,k / eq:vbhertz(<gamma>)", "gamma_k / <gamma>", "v_b,k / v_b,law");
+    let mut pa = Panel::new(
+        "(a) mean energy over the <gamma> law",
+        "gamma t",
+        "<E> / (E0 e^{-(10/9) <gamma> t})",
+    );
+    let mut pb = Panel::new(
+        "(b) backscattering velocity",
+        "mean ejection time t",
+        "<|v_b|>",
+    )
+    .with_log_y();
+    let mut pc = Panel::new(
+        "(c) per granule: v_b,k / eq:vbhertz(<gamma>)",
+        "gamma_k / <gamma>",
+        "v_b,k / v_b,law",
+    );
     for (i, (e, _)) in ens.iter().enumerate() {
         let label = format!("sigma = {}", e.sigma);
         if let Ok(s) = energy_series(e, p) {
-            ec::push_band(&mut pa, &label, &layout::thinned(&s, 40).copied().collect::<Vec<_>>(), i);
+            ec::push_band(
+                &mut pa,
+                &label,
+                &layout::thinned(&s, 40).copied().collect::<Vec<_>>(),
+                i,
+            );
         }
-        let vb: Vec<(f64, MeanSe)> = vb_series(e).into_iter().map(|(_, t, v)| (t.mean, v)).collect();
-        ec::push_band(&mut pb, &label, &layout::thinned(&vb, 40).copied().collect::<Vec<_>>(), i);
+        let vb: Vec<(f64, MeanSe)> = vb_series(e)
+            .into_iter()
+            .map(|(_, t, v)| (t.mean, v))
+            .collect();
+        ec::push_band(
+            &mut pb,
+            &label,
+            &layout::thinned(&vb, 40).copied().collect::<Vec<_>>(),
+            i,
+        );
         if e.sigma > 0.0 {
             let a0 = sc::constants().map(|c| c.a0).unwrap_or(f64::NAN);
             let mut pts = Vec::new();
@@ -340,15 +427,38 @@ fn figure(ens: &[(Ensemble, Ensemble)], p: &Params) -> Figure {
                     }
                 }
             }
-            layout::push(&mut pc, Series::new(format!("{label} (8 chains)"), pts, Style::Points(layout::marker(i)), i));
+            layout::push(
+                &mut pc,
+                Series::new(
+                    format!("{label} (8 chains)"),
+                    pts,
+                    Style::Points(layout::marker(i)),
+                    i,
+                ),
+            );
         }
     }
     if let Ok(c) = sc::constants() {
         let law = layout::grid(0.0, p.gamma_t_end / p.gamma, 50)
-            .filter_map(|t| theory::sph_vb_hertz(p.gamma, t, c.a0).ok().map(|v| (t, v.abs())))
+            .filter_map(|t| {
+                theory::sph_vb_hertz(p.gamma, t, c.a0)
+                    .ok()
+                    .map(|v| (t, v.abs()))
+            })
             .collect();
-        layout::push(&mut pb, Series::new("eq:vbhertz, <gamma>", law, Style::Dashed, 9));
+        layout::push(
+            &mut pb,
+            Series::new("eq:vbhertz, <gamma>", law, Style::Dashed, 9),
+        );
     }
-    layout::push(&mut pc, Series::new("local law y = x", vec![(0.0, 0.0), (2.0, 2.0)], Style::Dashed, 9));
+    layout::push(
+        &mut pc,
+        Series::new(
+            "local law y = x",
+            vec![(0.0, 0.0), (2.0, 2.0)],
+            Style::Dashed,
+            9,
+        ),
+    );
     Figure::new(vec![pa, pb, pc], 1, 3).with_size(1900, 650)
 }

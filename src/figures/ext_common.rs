@@ -83,11 +83,7 @@ pub fn mean_se(values: impl IntoIterator<Item = f64>) -> MeanSe {
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
         (var / n as f64).sqrt()
     };
-    MeanSe {
-        mean,
-        se,
-        count: n,
-    }
+    MeanSe { mean, se, count: n }
 }
 
 /// Granule k's first velocity peak (time, velocity), k from 1; NaN where the
@@ -117,7 +113,10 @@ pub fn push_band(panel: &mut Panel, label: &str, points: &[(f64, MeanSe)], color
     let lo = points.iter().map(|(x, m)| (*x, m.mean - m.se)).collect();
     let hi = points.iter().map(|(x, m)| (*x, m.mean + m.se)).collect();
     let marker = layout::marker(color);
-    layout::push(panel, Series::new(label, mean, Style::LinePoints(marker), color));
+    layout::push(
+        panel,
+        Series::new(label, mean, Style::LinePoints(marker), color),
+    );
     layout::push(panel, Series::new("", lo, Style::Thin, color));
     layout::push(panel, Series::new("", hi, Style::Thin, color));
 }
@@ -126,7 +125,10 @@ pub fn push_band(panel: &mut Panel, label: &str, points: &[(f64, MeanSe)], color
 /// sentence computed from the run specifications (`RunSpec::
 /// estimated_particle_steps`, `estimated_seconds`, both estimates).
 pub fn budget(stage_runs: &[RunSpec], full_scale: &[(usize, RunSpec)], what: &str) -> String {
-    let here: f64 = stage_runs.iter().map(|s| s.estimated_particle_steps()).sum();
+    let here: f64 = stage_runs
+        .iter()
+        .map(|s| s.estimated_particle_steps())
+        .sum();
     let runs: usize = full_scale.iter().map(|(c, _)| c).sum();
     let steps: f64 = full_scale
         .iter()
@@ -145,13 +147,33 @@ pub fn budget(stage_runs: &[RunSpec], full_scale: &[(usize, RunSpec)], what: &st
         return head;
     }
     format!(
-        "{head} {what} would need {runs} runs, about {steps:.2e} particle-steps, about {:.1} core-hours at the simulator's nominal cost per particle-step ({:.1} h on 2 cores).",
-        secs / 3600.0,
-        secs / 7200.0
+        "{head} {what} would need {runs} runs, about {steps:.2e} particle-steps: about {} of one core at the simulator's nominal cost per particle-step, {} on 2 cores.",
+        duration(secs),
+        duration(secs / 2.0)
     )
 }
 
-/// `x` to 3 significant digits, for findings.
+/// A duration in words: seconds, minutes or hours.
+pub fn duration(secs: f64) -> String {
+    if secs < 120.0 {
+        format!("{secs:.0} s")
+    } else if secs < 7200.0 {
+        format!("{:.0} min", secs / 60.0)
+    } else {
+        format!("{:.1} h", secs / 3600.0)
+    }
+}
+
+/// "m +- se" of an ensemble, "m" for a single chain (no standard error).
+pub fn pm(m: &MeanSe) -> String {
+    if m.se.is_finite() {
+        format!("{} +- {}", sig3(m.mean), sig3(m.se))
+    } else {
+        sig3(m.mean)
+    }
+}
+
+/// `x` to 3 decimals, for findings.
 pub fn sig3(x: f64) -> String {
     format!("{x:.3}")
 }

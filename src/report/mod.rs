@@ -150,6 +150,7 @@ fn build_page<'a>(input: &'a ReportInput) -> Result<Page<'a>, ReportError> {
         findings: findings.map(row).collect(),
         ledger: claims.iter().map(row).collect(),
         provenance: ProvenanceView::of(input),
+        beyond: model::Beyond::of(claims, &sections, sections::BEYOND_PREFIX),
         sections,
     })
 }

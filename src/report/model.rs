@@ -28,6 +28,38 @@ pub(super) struct Page<'a> {
     pub sections: Vec<Section>,
     pub ledger: Vec<ClaimRow>,
     pub provenance: ProvenanceView<'a>,
+    pub beyond: Beyond,
+}
+
+/// The verdicts of the claims beyond the paper (stages `ext*`), which test
+/// predictions (their "paper" column holds the prediction).
+#[derive(Serialize, Default)]
+pub(super) struct Beyond {
+    pub stages: usize,
+    pub claims: usize,
+    pub reproduces: usize,
+    pub differs: usize,
+    pub not_tested: usize,
+}
+
+impl Beyond {
+    pub fn of(claims: &[Claim], sections: &[Section], prefix: &str) -> Beyond {
+        let mine: Vec<&Claim> = claims
+            .iter()
+            .filter(|c| c.figure.starts_with(prefix))
+            .collect();
+        let count = |v: crate::ledger::Verdict| mine.iter().filter(|c| c.verdict == v).count();
+        Beyond {
+            stages: sections
+                .iter()
+                .filter(|s| s.present && s.id.starts_with(prefix))
+                .count(),
+            claims: mine.len(),
+            reproduces: count(crate::ledger::Verdict::Reproduces),
+            differs: count(crate::ledger::Verdict::Differs),
+            not_tested: count(crate::ledger::Verdict::NotTested),
+        }
+    }
 }
 
 /// The cells every claim row shows, whatever the table.

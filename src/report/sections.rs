@@ -34,6 +34,21 @@ pub(super) struct Section {
     pub dt2: String,
     pub notes: Vec<String>,
     pub wall: String,
+    /// The first stage beyond the paper: the page opens its section here.
+    pub beyond: bool,
+}
+
+/// Stages beyond the paper have ids starting with this (`ext01`).
+pub(super) const BEYOND_PREFIX: &str = "ext";
+
+/// Flags the first section beyond the paper (they come after the paper's).
+fn mark_beyond(sections: &mut [Section]) {
+    if let Some(s) = sections
+        .iter_mut()
+        .find(|s| s.id.starts_with(BEYOND_PREFIX))
+    {
+        s.beyond = true;
+    }
 }
 
 /// The sections of the page: the expected figures in order (a placeholder
@@ -56,6 +71,7 @@ pub(super) fn sections(input: &ReportInput, index: &Index) -> Result<Vec<Section
             out.push(figure_section(meta, expected, &index.claims)?);
         }
     }
+    mark_beyond(&mut out);
     Ok(out)
 }
 
@@ -94,6 +110,7 @@ fn figure_section(
         dt2: fmt_num(meta.dt2),
         notes: meta.notes.clone(),
         wall: fmt_seconds(meta.wall_seconds),
+        beyond: false,
     })
 }
 

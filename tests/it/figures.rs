@@ -112,6 +112,9 @@ stage_tests! {
     fig09_end_to_end => "fig09",
     fig10_end_to_end => "fig10",
     theory_end_to_end => "theory",
+    ext01_end_to_end => "ext01",
+    ext02_end_to_end => "ext02",
+    ext03_end_to_end => "ext03",
 }
 
 #[test]

@@ -6,6 +6,7 @@ mod analysis;
 mod bca;
 mod cli;
 mod crosscheck;
+mod ext;
 mod figures;
 mod gate;
 mod harmonic;
