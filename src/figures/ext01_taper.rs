@@ -526,6 +526,30 @@ fn notes(results: &[ChainResult], p: &Params, specs: &[RunSpec]) -> Vec<String> 
             r.dt.0
         ));
     }
+    if let Some(u) = results.iter().find(|r| r.config.taper.is_none()) {
+        out.push(uniform_note(u, p));
+    }
     out.push(ec::budget(specs, &[], ""));
     out
+}
+
+/// Why the BCA's friction loss and the paper's differ, in numbers of this
+/// run: the BCA loses epsilon per collision while the pulse advances one
+/// granule per hand-over time tau/2, a velocity decay rate epsilon/(tau/2);
+/// the paper's pulse decays at n/(n+2) gamma.
+fn uniform_note(u: &ChainResult, p: &Params) -> String {
+    let b = &u.bca[1];
+    let bca_rate = b.step_loss / (b.arrival_time * p.gamma);
+    let paper_rate = ec::N / (ec::N + 2.0);
+    let hi = p.window.1;
+    let m = &u.m.0;
+    let sim_rate = -(m.vg[hi - 1] / m.v0[hi - 1]).ln() / (p.gamma * m.t0[hi - 1]);
+    format!(
+        "Uniform chain: the BCA's velocity loss per collision over the hand-over time per granule is a decay rate of {} gamma, the paper's pulse law {} gamma; the simulated v_k(gamma)/v_k(0) at granule {hi} gives {} gamma: the BCA's friction acts {} than the simulated chain's, by a factor {}.",
+        ec::sig3(bca_rate),
+        ec::sig3(paper_rate),
+        ec::sig3(sim_rate),
+        if bca_rate > sim_rate { "harder" } else { "more weakly" },
+        ec::sig3(bca_rate / sim_rate)
+    )
 }
