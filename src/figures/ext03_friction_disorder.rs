@@ -4,10 +4,11 @@
 //! energy still follow the paper's law E0 e^{-(10/9) <gamma> t}, and the
 //! backscattering velocity its eq:vbhertz with <gamma>? And is v_b set by
 //! the friction of the granule ejected (a local law, v_b ~ gamma_k) or by
-//! the mean?
+//! the mean, or by the friction of the granules the pulse occupies?
 //!
 //! Claims (docs/claims.md): `ext03.energy.sigma<100 sigma>` (the uniform
-//! chain too, sigma00), `ext03.vb.sigma<..>`, `ext03.vb_local.sigma<..>`.
+//! chain too, sigma00), `ext03.vb.sigma<..>`, `ext03.vb_local.sigma<..>`,
+//! `ext03.vb_pulse.sigma<..>`.
 
 use std::sync::Arc;
 
@@ -119,9 +120,25 @@ struct One {
     /// Slope over mean of y_k = v_b,k / eq:vbhertz(<gamma>, t_k) against
     /// x_k = gamma_k / <gamma>, on the ejections in the local window.
     local: f64,
+    /// The same against the friction of the pulse: gamma_j / <gamma>
+    /// averaged over the `width` granules k+1..=k+width ahead of the ejected
+    /// one (the pulse's width pi/alpha, rounded).
+    pulse: f64,
 }
 
-fn one(t: &Trace, p: &Params, a0: f64) -> Result<One, FigureError> {
+/// The least-squares slope of `ys` against `xs`, divided by the mean of `ys`.
+fn slope_over_mean(xs: &[f64], ys: &[f64]) -> f64 {
+    let mean_y = ec::mean_se(ys.iter().copied()).mean;
+    fit::line(xs, ys).map_or(f64::NAN, |f| f.slope / mean_y)
+}
+
+/// gamma_j / <gamma> averaged over granules k+1..=k+width (those the chain has).
+fn ahead(gammas: &[f64], k: usize, width: usize, gamma: f64) -> f64 {
+    let end = (k + width).min(gammas.len());
+    ec::mean_se(gammas[k.min(end)..end].iter().map(|g| g / gamma)).mean
+}
+
+fn one(t: &Trace, p: &Params, a0: f64, width: usize) -> Result<One, FigureError> {
     let rate = theory::energy_decay_rate(ec::N)?;
     let t_end = t.spec.t_end;
     let e = energy::at_time(&t.samples, t_end, |s| s.energy).unwrap_or(f64::NAN);
@@ -133,17 +150,18 @@ fn one(t: &Trace, p: &Params, a0: f64) -> Result<One, FigureError> {
     let gammas = t.spec.chain_arrays().gammas;
     let (lo, hi) = (p.gamma_t_local.0 / p.gamma, p.gamma_t_local.1 / p.gamma);
     let mut xs = Vec::new();
+    let mut xs_pulse = Vec::new();
     let mut ys = Vec::new();
     for ej in ejections.iter().filter(|e| e.t >= lo && e.t <= hi) {
         xs.push(gammas[ej.granule - 1] / p.gamma);
+        xs_pulse.push(ahead(&gammas, ej.granule, width, p.gamma));
         ys.push(ej.v / theory::sph_vb_hertz(p.gamma, ej.t, a0)?);
     }
-    let mean_y = ec::mean_se(ys.iter().copied()).mean;
-    let local = fit::line(&xs, &ys).map_or(f64::NAN, |f| f.slope / mean_y);
     Ok(One {
         energy: e / law,
         vb,
-        local,
+        local: slope_over_mean(&xs, &ys),
+        pulse: slope_over_mean(&xs_pulse, &ys),
     })
 }
 
@@ -159,20 +177,16 @@ impl Ensemble {
     }
 }
 
-fn ensemble(
-    set: &RunSet,
-    sigma: f64,
-    dt: f64,
-    p: &Params,
-    a0: f64,
-) -> Result<Ensemble, FigureError> {
+fn ensemble(set: &RunSet, sigma: f64, dt: f64, p: &Params) -> Result<Ensemble, FigureError> {
+    let c = sc::constants()?;
+    let (a0, width) = (c.a0, c.width.round() as usize);
     let traces: Vec<Arc<Trace>> = seeds_of(sigma, p)
         .into_iter()
         .map(|seed| set.get(STAGE, &spec(sigma, seed, dt, p)))
         .collect::<Result<_, _>>()?;
     let ones = traces
         .iter()
-        .map(|t| one(t, p, a0))
+        .map(|t| one(t, p, a0, width))
         .collect::<Result<_, _>>()?;
     Ok(Ensemble {
         sigma,
@@ -206,16 +220,10 @@ impl Stage for Ext03 {
 
     fn build(&self, set: &RunSet, mode: Mode) -> Result<StageOutput, FigureError> {
         let p = PARAMS.of(mode);
-        let a0 = sc::constants()?.a0;
         let dt = steps(&p, mode);
         let ens: Vec<(Ensemble, Ensemble)> = all_sigmas(&p)
             .into_iter()
-            .map(|s| {
-                Ok((
-                    ensemble(set, s, dt.0, &p, a0)?,
-                    ensemble(set, s, dt.1, &p, a0)?,
-                ))
-            })
+            .map(|s| Ok((ensemble(set, s, dt.0, &p)?, ensemble(set, s, dt.1, &p)?)))
             .collect::<Result<_, FigureError>>()?;
         let claims = claims(&ens, dt, &p);
         let specs = self.runs(mode);
@@ -270,6 +278,12 @@ fn claims(ens: &[(Ensemble, Ensemble)], dt: (f64, f64), p: &Params) -> Vec<Claim
                     .near(1.0, 0.1, "1 if v_b is set by the ejected granule's own gamma_k, 0 if only by <gamma>; 10 %"),
                 "a local law v_b,k ~ gamma_k (eq:vbhertz read granule by granule)",
             ));
+            let (a, b) = (e1.stat(|o| o.pulse), e2.stat(|o| o.pulse));
+            out.push(predicted(
+                with_se(random, j.claim(&format!("ext03.vb_pulse.{}", tag(sigma)), format!("sigma = {sigma}: as ext03.vb_local.{}, against the friction of the pulse, x_k = gamma_j/<gamma> averaged over the pulse width (pi/alpha, rounded) of granules ahead of the ejected one.", tag(sigma))).values((a.mean, b.mean)), a)
+                    .near(1.0, 0.1, "1 if v_b is set by the friction the pulse feels as it leaves granule k; 10 %"),
+                "eq:sphback's derivation, v_b = -P'/c + delta, with the pulse's momentum loss P' = -sum_j gamma_j v_j over the granules the pulse occupies",
+            ));
         }
     }
     out
@@ -298,7 +312,12 @@ fn findings(ens: &[(Ensemble, Ensemble)], p: &Params) -> Vec<String> {
         );
         if e.sigma > 0.0 {
             let l = e.stat(|o| o.local);
-            s.push_str(&format!("; local-law slope/mean {}", ec::pm(&l)));
+            let q = e.stat(|o| o.pulse);
+            s.push_str(&format!(
+                "; slope/mean against the own gamma_k {}, against the pulse's gamma {}",
+                ec::pm(&l),
+                ec::pm(&q)
+            ));
         }
         s.push('.');
         out.push(s);
