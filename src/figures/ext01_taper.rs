@@ -535,7 +535,7 @@ fn notes(results: &[ChainResult], p: &Params, specs: &[RunSpec]) -> Vec<String> 
 
 /// Why the BCA's friction loss and the paper's differ, in numbers of this
 /// run: the BCA loses epsilon per collision while the pulse advances one
-/// granule per hand-over time tau/2, a velocity decay rate epsilon/(tau/2);
+/// granule per hand-over time tau/2, a velocity decay rate of epsilon per half tau;
 /// the paper's pulse decays at n/(n+2) gamma.
 fn uniform_note(u: &ChainResult, p: &Params) -> String {
     let b = &u.bca[1];
