@@ -36,6 +36,8 @@ pub(super) struct Section {
     pub wall: String,
     /// The first stage beyond the paper: the page opens its section here.
     pub beyond: bool,
+    /// A stage beyond the paper (its caption is its own, not the paper's).
+    pub extension: bool,
 }
 
 /// Stages beyond the paper have ids starting with this (`ext01`).
@@ -111,6 +113,7 @@ fn figure_section(
         notes: meta.notes.clone(),
         wall: fmt_seconds(meta.wall_seconds),
         beyond: false,
+        extension: meta.id.starts_with(BEYOND_PREFIX),
     })
 }
 
