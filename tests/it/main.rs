@@ -4,6 +4,7 @@
 
 mod analysis;
 mod bca;
+mod cache;
 mod cli;
 mod crosscheck;
 mod ext;
