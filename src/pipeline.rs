@@ -282,7 +282,7 @@ fn obtain_run(
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<(Trace, Option<f64>), PipelineError> {
     match cache.lookup(spec) {
-        Lookup::Hit(t) => return Ok((t, None)),
+        Lookup::Hit(t) => return Ok((*t, None)),
         Lookup::Missing => {}
         Lookup::Rejected { path, reason } => progress(Progress::CacheRejected {
             path: &path,

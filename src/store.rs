@@ -348,7 +348,8 @@ pub struct Cache {
 /// What a look-up in the cache found.
 #[derive(Debug)]
 pub enum Lookup {
-    Hit(Trace),
+    /// The run (boxed: a trace is much larger than the other variants).
+    Hit(Box<Trace>),
     Missing,
     /// A file is there but is not a complete run of this spec (truncated,
     /// corrupted, another format): the run is simulated again and the file
@@ -396,7 +397,7 @@ impl Cache {
             }
         };
         match decode_trace(&bytes) {
-            Ok(t) if t.spec == *spec => Lookup::Hit(t),
+            Ok(t) if t.spec == *spec => Lookup::Hit(Box::new(t)),
             Ok(_) => Lookup::Rejected {
                 path,
                 reason: "it holds another run spec".into(),
@@ -408,7 +409,7 @@ impl Cache {
     /// [`Cache::lookup`], a hit or nothing.
     pub fn load(&self, spec: &RunSpec) -> Option<Trace> {
         match self.lookup(spec) {
-            Lookup::Hit(t) => Some(t),
+            Lookup::Hit(t) => Some(*t),
             _ => None,
         }
     }

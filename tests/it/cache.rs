@@ -139,7 +139,7 @@ fn a_trace_round_trips_bit_for_bit() {
     for trace in [eventful_run(), awkward(eventful_run())] {
         cache.save(&trace).unwrap();
         let back = match cache.lookup(&trace.spec) {
-            Lookup::Hit(t) => t,
+            Lookup::Hit(t) => *t,
             other => panic!("expected a hit, got {other:?}"),
         };
         assert_eq!(back.spec, trace.spec);
