@@ -5,7 +5,7 @@
 //! contacts are mostly open, `kernel n=2.5 compressed ns_per_particle_step=X`
 //! for the precompressed chain, whose every block takes square roots, as
 //! behind a sphere pulse, and `kernel n=2.5 tapered ns_per_particle_step=X`
-//! for the struck chain on a forward radius taper (the heterogeneous kernel).
+//! for the struck chain as a forward radius taper (the heterogeneous kernel).
 //! Whole-reproduction figures are printed by `granchain bench-figures` (see
 //! the Makefile).
 
@@ -17,6 +17,6 @@ fn main() {
     }
     let compressed = kernel_ns(2.5, Problem::Compressed);
     println!("kernel n=2.5 compressed ns_per_particle_step={compressed:.3}");
-    let ns = tapered_kernel_ns(2.5);
-    println!("kernel n=2.5 tapered ns_per_particle_step={ns:.3}");
+    let tapered = tapered_kernel_ns(2.5);
+    println!("kernel n=2.5 tapered ns_per_particle_step={tapered:.3}");
 }

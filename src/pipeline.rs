@@ -276,13 +276,13 @@ pub fn collect_runs(
 
 /// Load `spec` from the cache, or simulate it and save it there.
 /// Returns the trace and the seconds spent simulating (`None`: it was cached).
-fn obtain_run(
+pub fn obtain_run(
     spec: &RunSpec,
     cache: &Cache,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<(Trace, Option<f64>), PipelineError> {
     match cache.lookup(spec) {
-        Lookup::Hit(t) => return Ok((*t, None)),
+        Lookup::Hit(t) => return Ok((t, None)),
         Lookup::Missing => {}
         Lookup::Rejected { path, reason } => progress(Progress::CacheRejected {
             path: &path,

@@ -347,9 +347,11 @@ pub struct Cache {
 
 /// What a look-up in the cache found.
 #[derive(Debug)]
+// A lookup is made once per run and its hit moved out at once: boxing the
+// trace would buy nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum Lookup {
-    /// The run (boxed: a trace is much larger than the other variants).
-    Hit(Box<Trace>),
+    Hit(Trace),
     Missing,
     /// A file is there but is not a complete run of this spec (truncated,
     /// corrupted, another format): the run is simulated again and the file
@@ -379,6 +381,11 @@ impl Cache {
         hex(&h.finalize())[..32].to_string()
     }
 
+    /// The simulator's source hash this cache's keys are made with.
+    pub fn source_hash(&self) -> &str {
+        &self.source_hash
+    }
+
     pub fn path(&self, spec: &RunSpec) -> PathBuf {
         self.dir.join(format!("run-{}.arrow", self.key(spec)))
     }
@@ -397,7 +404,7 @@ impl Cache {
             }
         };
         match decode_trace(&bytes) {
-            Ok(t) if t.spec == *spec => Lookup::Hit(Box::new(t)),
+            Ok(t) if t.spec == *spec => Lookup::Hit(t),
             Ok(_) => Lookup::Rejected {
                 path,
                 reason: "it holds another run spec".into(),
@@ -409,7 +416,7 @@ impl Cache {
     /// [`Cache::lookup`], a hit or nothing.
     pub fn load(&self, spec: &RunSpec) -> Option<Trace> {
         match self.lookup(spec) {
-            Lookup::Hit(t) => Some(*t),
+            Lookup::Hit(t) => Some(t),
             _ => None,
         }
     }
@@ -431,8 +438,7 @@ impl Cache {
 // table has one row; each column is a list holding one record field of the
 // whole run, named `<list>.<field>`: the samples, the snapshots (`snapshot.t`,
 // `snapshot.len`, and their profiles concatenated in `snapshot.x` and
-// `snapshot.v`), the contact openings, the velocity minima and the velocity
-// peaks. f64 fields are
+// `snapshot.v`), the contact openings and the velocity minima. f64 fields are
 // Float64 and counts and granule numbers UInt64, so integers stay integers and
 // every f64 keeps its bits; each list is stored as one contiguous buffer, so
 // reading and writing cost a copy and the compressor, not work per value. The
@@ -444,6 +450,7 @@ impl Cache {
 // and every column agree.
 
 /// Format tag of the cache files; a file with another tag is not read.
+/// (3: the velocity peaks, `peak.*`, added.)
 const TRACE_FORMAT: &str = "granchain-trace/3";
 
 enum Values {
@@ -878,19 +885,24 @@ fn peaks_from(c: &Columns) -> Result<Vec<Peak>, String> {
         .collect())
 }
 
-/// `git args` in the source tree this binary was built from (not the
-/// current folder, which may be any folder or another repository).
+/// `git args` in the current folder or, outside a checkout (a cluster job's
+/// folder), at the top of the checkout this program's binary was built in.
 fn git(args: &[&str]) -> Option<String> {
-    let tree = env!("CARGO_MANIFEST_DIR");
-    let out = Command::new("git")
-        .arg("-C")
-        .arg(tree)
-        .args(args)
-        .output()
-        .ok()?;
-    out.status
-        .success()
-        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+    let run = |dir: Option<&Path>, args: &[&str]| {
+        let mut c = Command::new("git");
+        if let Some(d) = dir {
+            c.arg("-C").arg(d);
+        }
+        let out = c.args(args).output().ok()?;
+        out.status
+            .success()
+            .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+    };
+    run(None, args).or_else(|| {
+        let exe = std::env::current_exe().ok()?;
+        let top = run(exe.parent(), &["rev-parse", "--show-toplevel"])?;
+        run(Some(Path::new(&top)), args)
+    })
 }
 
 /// Versions of the crates that matter, read from Cargo.lock at compile time.
@@ -942,7 +954,7 @@ fn machine() -> String {
     )
 }
 
-fn now_utc() -> String {
+pub fn now_utc() -> String {
     Command::new("date")
         .args(["-u", "+%Y-%m-%dT%H:%M:%SZ"])
         .output()

@@ -32,6 +32,10 @@ pub const REPEATS: usize = 3;
 /// speed of sound there is below 1 granule per unit time), so the rest of the
 /// chain stays closed.
 pub const PRECOMPRESSION: f64 = 0.01;
+/// The tapered problem's q: a forward radius taper, `R_k = (1 - q)^(k-1)`,
+/// whose last granule has mass `e^(-0.6)` (the cost does not depend on the
+/// values, only on the per-granule arrays being read).
+pub const TAPER_Q: f64 = 1e-5;
 
 /// The kernel's standard problems.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -42,11 +46,6 @@ pub enum Problem {
     /// [`PRECOMPRESSION`] at t = 0.
     Compressed,
 }
-
-/// The tapered problem's q: a forward radius taper, `R_k = (1 - q)^(k-1)`,
-/// whose last granule has mass `e^(-0.6)` (the cost does not depend on the
-/// values, only on the per-granule arrays being read).
-pub const TAPER_Q: f64 = 1e-5;
 
 /// Wall nanoseconds per particle-step of the kernel for the Hertz law of
 /// exponent `n` on the struck problem (best of [`REPEATS`]).
