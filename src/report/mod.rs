@@ -155,6 +155,7 @@ fn build_page<'a>(input: &'a ReportInput) -> Result<Page<'a>, ReportError> {
         findings_picture: findings_picture(&sections),
         ledger: claims.iter().map(row).collect(),
         provenance: ProvenanceView::of(input),
+        beyond: model::Beyond::of(claims, &sections, sections::BEYOND_PREFIX),
         sections,
     })
 }

@@ -114,6 +114,9 @@ stage_tests! {
     fig10_end_to_end => "fig10",
     spacetime_end_to_end => "spacetime",
     theory_end_to_end => "theory",
+    ext01_end_to_end => "ext01",
+    ext02_end_to_end => "ext02",
+    ext03_end_to_end => "ext03",
 }
 
 #[test]

@@ -8,6 +8,7 @@ mod cache;
 mod cli;
 mod cluster;
 mod crosscheck;
+mod ext;
 mod figures;
 mod gate;
 mod harmonic;
