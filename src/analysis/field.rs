@@ -1,7 +1,7 @@
 //! The space-time field of a run: the contact overlaps of its snapshots on a
 //! grid of (time, granule) cells, and, per snapshot, what the chain behind
 //! the forward pulse holds (`energy::wake`): its share of the energy and the
-//! fraction of its contacts that are closed. Pure.
+//! fractions of its contacts that are open and compressed. Pure.
 
 use super::energy;
 use crate::sim::Snapshot;
@@ -56,8 +56,8 @@ pub fn overlap_grid(snaps: &[&Snapshot], contacts: usize, bin: usize) -> Overlap
 
 /// What the chain behind the pulse holds in one snapshot. A contact behind
 /// the pulse is open when its overlap is below `-tolerance`, compressed when
-/// it is above `tolerance`, and touching (at rest against its neighbour,
-/// within the round-off of the positions) between.
+/// it is above `tolerance`, and touching (|overlap| <= `tolerance`)
+/// between.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WakeState {
     pub t: f64,
