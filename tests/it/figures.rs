@@ -17,7 +17,11 @@ pub fn temp_root(name: &str) -> PathBuf {
 }
 
 pub fn run_stage(id: &str) -> PathBuf {
-    let root = temp_root(id);
+    run_stage_in(id, temp_root(id))
+}
+
+/// `run_stage` into `root` (a test of its own beside the end-to-end one).
+fn run_stage_in(id: &str, root: PathBuf) -> PathBuf {
     let opts = Options {
         root: root.clone(),
         only: vec![id.to_string()],
@@ -336,4 +340,59 @@ fn per_mode_values_are_picked_by_mode() {
         (Mode::Quick.dt(), Mode::Quick.dt2()),
         (Mode::Full.dt(), Mode::Full.dt2())
     );
+}
+
+/// The space-time claims: measured inside the paper's t <~ 10/gamma; the
+/// wake share's band is the stage's own frictionless split offset (the
+/// frictionless run's share, a residual of the stage, against the value
+/// read from the paper); the open fractions are directional readings with no
+/// paper value, the frictionless spheres' the other way round (few open).
+#[test]
+fn the_spacetime_claims_state_their_readings_and_bands() {
+    use granchain::figures::spacetime::PARAMS;
+    for mode in Mode::ALL {
+        assert!(PARAMS.of(mode).gamma_t_claim < 10.0, "{mode:?}");
+    }
+    let root = run_stage_in("spacetime", temp_root("spacetime-claims"));
+    let data = root.join("data");
+    let meta: FigureMeta = store::read_json(&data.join("spacetime.meta.json")).unwrap();
+    let ledger: Ledger = store::read_json(&data.join("claims.json")).unwrap();
+    let claim = |id: &str| ledger.claims.iter().find(|c| c.id == id).unwrap().clone();
+    for (prefix, chain, paper) in [("cyl", "n = 2", 0.053), ("sph", "n = 5/2", 0.003)] {
+        let c = claim(&format!("{prefix}.wake_energy_share"));
+        assert_eq!(c.paper, Some(paper));
+        let free = meta
+            .residuals
+            .iter()
+            .find(|r| {
+                r.name.starts_with("share of E(t)")
+                    && r.name.ends_with(&format!("{chain}, gamma = 0"))
+            })
+            .unwrap_or_else(|| panic!("{prefix}: no frictionless share residual"));
+        let band: f64 = c
+            .judgement
+            .split("<= ")
+            .nth(1)
+            .and_then(|s| s.split(' ').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("{prefix}: no band in {}", c.judgement));
+        assert_eq!(band, (free.value - paper).abs(), "{}", c.judgement);
+        assert!(
+            c.judgement.contains("the project's reading"),
+            "{}",
+            c.judgement
+        );
+        for what in ["frictionless", "friction"] {
+            let o = claim(&format!("{prefix}.open_behind_{what}"));
+            assert_eq!(o.paper, None, "{}", o.id);
+            let few = prefix == "sph" && what == "frictionless";
+            let rule = if few {
+                "value + 2 x tolerance < 0.5"
+            } else {
+                "value - 2 x tolerance > 0.5"
+            };
+            assert!(o.judgement.contains(rule), "{}: {}", o.id, o.judgement);
+        }
+    }
+    let _ = std::fs::remove_dir_all(&root);
 }
