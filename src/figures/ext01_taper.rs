@@ -7,10 +7,12 @@
 //! BCA's friction loss meets the paper's pulse law e^{-n gamma t/(n+2)}.
 //!
 //! Claims (docs/claims.md), at the largest q of each taper:
-//! `ext01.<taper>.growth` (slope of ln v_k against ln g), `.level`
-//! (v_k / v_k^BCA at the window's last granule), `.clock` (time per granule
-//! against the hand-over clock), `.friction` (the friction loss against the
-//! BCA's first order); `ext01.uniform.friction_bca`, `.friction_paper`.
+//! `ext01.<taper>.growth` (slope of ln v_k against k, divided by ln g),
+//! `.level` (v_k / v_k^BCA at the window's last granule, over the same ratio
+//! of the uniform chain), `.clock` (time per granule against the hand-over
+//! clock), `.friction` (the friction loss against the BCA's first order, over
+//! the same ratio of the uniform chain); `ext01.uniform.friction_bca`,
+//! `.friction_paper`.
 
 use serde::Serialize;
 
@@ -279,10 +281,10 @@ impl Stage for Ext01 {
                 .iter()
                 .find(|r| r.config == c)
                 .expect("claimed is in configs");
-            claims.extend(taper_claims(r, &p)?);
+            claims.extend(taper_claims(r, &results[0], &p)?);
         }
         claims.extend(uniform_claims(&results[0], &p));
-        let table = table(&results);
+        let table = table(&results, p.gamma);
         let figure = figure(&results, &p);
         let specs = self.runs(mode);
         let meta = FigureMeta {
@@ -300,6 +302,11 @@ impl Stage for Ext01 {
     }
 }
 
+/// `a / b` at both time steps.
+fn over(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    (a.0 / b.0, a.1 / b.1)
+}
+
 /// Both time steps of a number.
 fn both(r: &ChainResult, f: impl Fn(&Measured) -> f64) -> (f64, f64) {
     (f(&r.m.0), f(&r.m.1))
@@ -308,7 +315,18 @@ fn both(r: &ChainResult, f: impl Fn(&Measured) -> f64) -> (f64, f64) {
 const BCA_SOURCE: &str =
     "binary collision approximation, theory::bca (docs/extension-theory.md; Harbola, Rosas, Esposito & Lindenberg, PRE 80, 031303 (2009))";
 
-fn taper_claims(r: &ChainResult, p: &Params) -> Result<Vec<Claim>, FigureError> {
+/// The uniform chain's v_k / v_k^BCA and friction loss sim/BCA at granule
+/// `hi`, at both time steps: the references of a taper's `level` and
+/// `friction` claims.
+fn uniform_refs(u: &ChainResult, hi: usize) -> ((f64, f64), (f64, f64)) {
+    let b = &u.bca[hi - 1];
+    let bca_loss = 1.0 - b.velocity_friction / b.velocity;
+    let level = |m: &Measured| m.v0[hi - 1] / b.velocity;
+    let friction = |m: &Measured| (1.0 - m.vg[hi - 1] / m.v0[hi - 1]) / bca_loss;
+    (both(u, level), both(u, friction))
+}
+
+fn taper_claims(r: &ChainResult, u: &ChainResult, p: &Params) -> Result<Vec<Claim>, FigureError> {
     let (kind, dir, q) = r.config.taper.expect("a taper");
     let j = Judge::with_steps(STAGE, r.dt.0, r.dt.1);
     let (lo, hi) = p.window;
@@ -316,31 +334,32 @@ fn taper_claims(r: &ChainResult, p: &Params) -> Result<Vec<Claim>, FigureError> 
     let what = format!("{} {} taper, q = {q}", kind_word(kind), dir_word(dir));
     let g = Taper::new(kind, r.config.ratio(), ec::N)?.velocity_ratio();
     let b = &r.bca;
+    let (u_level, u_friction) = uniform_refs(u, hi);
     let growth = j
         .claim(&format!("ext01.{name}.growth"), format!("{what}, gamma = 0: slope of ln v_k against k over granules {lo}..={hi}, divided by ln g = ln(2/(1+s)) of the BCA."))
         .values(both(r, |m| log_slope(&m.v0, p.window) / g.ln()))
-        .near(1.0, 0.1, "the BCA's growth rate per granule; 10 % allows for a pulse still forming over the window");
+        .near(1.0, 0.1, "acceptance band, a choice: 10 %, for a pulse still forming over the window (the BCA's stated accuracy is not known)");
     let level = j
         .claim(
             &format!("ext01.{name}.level"),
-            format!("{what}, gamma = 0: v_k / v_k^BCA at granule k = {hi}."),
+            format!("{what}, gamma = 0: v_k / v_k^BCA at granule k = {hi}, divided by the same ratio of the uniform chain (q = 0, same k): how the BCA's error in the level changes with the taper."),
         )
-        .values(both(r, |m| m.v0[hi - 1] / b[hi - 1].velocity))
+        .values(over(both(r, |m| m.v0[hi - 1] / b[hi - 1].velocity), u_level))
         .near(
             1.0,
             0.05,
-            "the BCA's level, reported to be quantitatively accurate: 5 %",
+            "acceptance band, a choice: 5 % (the BCA is reported to be quantitatively accurate, with no stated accuracy); the tolerance holds the time-step difference of the ratio",
         );
     let bca_dt = b[hi - 1].arrival_time - b[lo - 1].arrival_time;
     let clock = j
         .claim(&format!("ext01.{name}.clock"), format!("{what}, gamma = 0: (t_{hi} - t_{lo}) of the velocity peaks, divided by the BCA's hand-over clock sum tau_j/2 over the same granules (the sequential clock is twice it)."))
         .values(both(r, |m| (m.t0[hi - 1] - m.t0[lo - 1]) / bca_dt))
-        .near(1.0, 0.05, "the BCA's time per granule: 5 %");
+        .near(1.0, 0.05, "acceptance band, a choice: 5 %, as for the level (the BCA's stated accuracy for its clock is not known)");
     let bca_loss = 1.0 - b[hi - 1].velocity_friction / b[hi - 1].velocity;
     let friction = j
-        .claim(&format!("ext01.{name}.friction"), format!("{what}: friction loss 1 - v_k(gamma)/v_k(0) at granule k = {hi}, gamma = {}, divided by the BCA's first-order loss 1 - v_k^BCA(gamma)/v_k^BCA(0).", p.gamma))
-        .values(both(r, |m| (1.0 - m.vg[hi - 1] / m.v0[hi - 1]) / bca_loss))
-        .near(1.0, 0.1, "the BCA's first-order friction correction: 10 %");
+        .claim(&format!("ext01.{name}.friction"), format!("{what}: friction loss 1 - v_k(gamma)/v_k(0) at granule k = {hi}, gamma = {}, divided by the BCA's first-order loss 1 - v_k^BCA(gamma)/v_k^BCA(0), divided by the same ratio of the uniform chain (q = 0, same k, same gamma): how the BCA's error in the friction loss changes with the taper.", p.gamma))
+        .values(over(both(r, |m| (1.0 - m.vg[hi - 1] / m.v0[hi - 1]) / bca_loss), u_friction))
+        .near(1.0, 0.1, "acceptance band, a choice: 10 % (the accuracy of the BCA's first-order friction correction is not stated); the tolerance holds the time-step difference of the ratio");
     Ok([growth, level, clock, friction]
         .into_iter()
         .map(|c| predicted(c, BCA_SOURCE))
@@ -360,18 +379,18 @@ fn uniform_claims(r: &ChainResult, p: &Params) -> Vec<Claim> {
     let bca = j
         .claim("ext01.uniform.friction_bca", format!("{what}, divided by the BCA's first-order loss (epsilon = gamma tau (n+1)/(n+2) per collision)."))
         .values(both(r, |m| sim_loss(m) / bca_loss))
-        .near(1.0, 0.1, "the BCA's first-order friction correction: 10 %");
+        .near(1.0, 0.1, "acceptance band, a choice: 10 % (the accuracy of the BCA's first-order friction correction is not stated)");
     let paper = j
         .claim("ext01.uniform.friction_paper", format!("{what}, divided by the paper's 1 - e^{{-n gamma t_k/(n+2)}} at the simulated peak time t_k."))
         .values(both(r, |m| sim_loss(m) / (1.0 - paper_factor(p.gamma, m.t0[hi - 1]))))
-        .near(1.0, 0.1, "the paper's first-order pulse law: 10 %");
+        .near(1.0, 0.1, "acceptance band, a choice: 10 % (the paper states no accuracy for its first-order pulse law)");
     vec![
         predicted(bca, BCA_SOURCE),
         predicted(paper, "the paper's pulse law eq:timedep, velocity ~ A c ~ e^{-n gamma t/(n+2)} (Rosas & Lindenberg)"),
     ]
 }
 
-fn table(results: &[ChainResult]) -> crate::table::Table {
+fn table(results: &[ChainResult], gamma: f64) -> crate::table::Table {
     let mut t = LongTable::new(&[
         "k",
         "q",
@@ -394,7 +413,7 @@ fn table(results: &[ChainResult]) -> crate::table::Table {
                 &[
                     b.k as f64,
                     r.config.q(),
-                    0.0,
+                    gamma,
                     r.dt.0,
                     m.v0[i],
                     m.t0[i],
@@ -408,7 +427,8 @@ fn table(results: &[ChainResult]) -> crate::table::Table {
             );
         }
     }
-    // The gamma column: that of the runs with friction (the frictionless ones have 0).
+    // The gamma column: that of the runs with friction (v_sim_gamma,
+    // t_sim_gamma, v_bca_gamma); v_sim, t_sim and v_bca are at gamma = 0.
     t.finish()
 }
 
@@ -534,22 +554,27 @@ fn notes(results: &[ChainResult], p: &Params, specs: &[RunSpec]) -> Vec<String> 
 }
 
 /// Why the BCA's friction loss and the paper's differ, in numbers of this
-/// run: the BCA loses epsilon per collision while the pulse advances one
-/// granule per hand-over time tau/2, a velocity decay rate of epsilon per half tau;
-/// the paper's pulse decays at n/(n+2) gamma.
+/// run: the BCA loses epsilon per collision (duration tau) while the pulse
+/// advances one granule per hand-over time tau/2; the paper's pulse decays
+/// at n/(n+2) gamma. The factor quoted is the loss ratio BCA/sim at granule
+/// `hi`, 1/ext01.uniform.friction_bca.
 fn uniform_note(u: &ChainResult, p: &Params) -> String {
     let b = &u.bca[1];
-    let bca_rate = b.step_loss / (b.arrival_time * p.gamma);
+    let per_collision = b.step_loss / (b.sequential_time * p.gamma);
+    let per_handover = b.step_loss / (b.arrival_time * p.gamma);
     let paper_rate = ec::N / (ec::N + 2.0);
     let hi = p.window.1;
     let m = &u.m.0;
     let sim_rate = -(m.vg[hi - 1] / m.v0[hi - 1]).ln() / (p.gamma * m.t0[hi - 1]);
+    let bh = &u.bca[hi - 1];
+    let factor = (1.0 - bh.velocity_friction / bh.velocity) / (1.0 - m.vg[hi - 1] / m.v0[hi - 1]);
     format!(
-        "Uniform chain: the BCA's velocity loss per collision over the hand-over time per granule is a decay rate of {} gamma, the paper's pulse law {} gamma; the simulated v_k(gamma)/v_k(0) at granule {hi} gives {} gamma: the BCA's friction acts {} than the simulated chain's, by a factor {}.",
-        ec::sig3(bca_rate),
+        "Uniform chain: the BCA's velocity loss per collision is a decay rate of {} gamma per collision time tau, {} gamma on the hand-over clock (tau/2 per granule, the pulse's own speed); the paper's pulse law gives {} gamma; the simulated v_k(gamma)/v_k(0) at granule {hi} gives {} gamma. The BCA's friction loss at granule {hi} is {} the simulated one, by a factor {} (1/ext01.uniform.friction_bca).",
+        ec::sig3(per_collision),
+        ec::sig3(per_handover),
         ec::sig3(paper_rate),
         ec::sig3(sim_rate),
-        if bca_rate > sim_rate { "harder" } else { "more weakly" },
-        ec::sig3(bca_rate / sim_rate)
+        if factor > 1.0 { "larger than" } else { "smaller than" },
+        ec::sig3(factor)
     )
 }

@@ -298,17 +298,17 @@ fn claims(a: &All, p: &Params) -> Result<Vec<Claim>, FigureError> {
             pulse_rate(&free.0, &damped.0, p),
             pulse_rate(&free.1, &damped.1, p),
         );
-        let c = j
-            .claim(&format!("ext02.pulse_rate.{}", tag(sigma)), format!("sigma = {sigma}: r = -ln <E_p(t; sigma, gamma)/E_p(t; sigma, 0)> / (gamma t) at t = {}, gamma = {}, the ratio taken chain by chain over {} chain(s).", p.t_end, p.gamma, r1.count))
-            .values((r1.mean, r2.mean));
-        let c = if sigma > 0.0 {
-            c.ensemble(r1.se, r1.count)
-        } else {
-            c
-        };
-        out.push(predicted(
-            c.near(r_pred, 0.05 * r_pred, "the paper's first-order law: 5 %"),
-            "factorisation E_p(t; sigma, gamma) = E_p(t; sigma, 0) e^{-r gamma t} with r = 2n/(n+2), the paper's pulse-energy decay rate (eq:timedep)",
+        let u = (
+            pulse_rate(&u_free.0, &a.ens[0][1].0, p),
+            pulse_rate(&u_free.1, &a.ens[0][1].1, p),
+        );
+        out.push(rate_claim(
+            &j,
+            sigma,
+            (r1, r2),
+            (u.0.mean, u.1.mean),
+            r_pred,
+            p,
         ));
         if sigma == 0.0 {
             continue;
@@ -331,6 +331,37 @@ fn claims(a: &All, p: &Params) -> Result<Vec<Claim>, FigureError> {
         ));
     }
     Ok(out)
+}
+
+/// `ext02.pulse_rate.<tag>`: the uniform chain's r against the paper's
+/// 2n/(n+2); a disordered chain's r(sigma) - r(0) against 0 (factorisation
+/// means r does not depend on sigma), r(0) from the uniform chain of this
+/// run (one deterministic chain: no standard error of its own).
+fn rate_claim(
+    j: &Judge,
+    sigma: f64,
+    (r1, r2): (MeanSe, MeanSe),
+    (u1, u2): (f64, f64),
+    r_pred: f64,
+    p: &Params,
+) -> Claim {
+    let id = format!("ext02.pulse_rate.{}", tag(sigma));
+    let rate = format!("r = -ln <E_p(t; sigma, gamma)/E_p(t; sigma, 0)> / (gamma t) at t = {}, gamma = {}, the ratio taken chain by chain", p.t_end, p.gamma);
+    if sigma == 0.0 {
+        return predicted(
+            j.claim(&id, format!("sigma = 0: {rate} (one chain)."))
+                .values((r1.mean, r2.mean))
+                .near(r_pred, 0.05 * r_pred, "acceptance band, a choice: 5 % of the prediction (the paper states no accuracy for its first-order law)"),
+            "the paper's pulse-energy decay rate r = 2n/(n+2) (eq:timedep)",
+        );
+    }
+    predicted(
+        j.claim(&id, format!("sigma = {sigma}: r(sigma) - r(0), {rate} over {} chains, r(0) that of the uniform chain of this run at the same time step.", r1.count))
+            .values((r1.mean - u1, r2.mean - u2))
+            .ensemble(r1.se, r1.count)
+            .near(0.0, 0.0, "none: the tolerance holds only the time-step difference and the ensemble standard error of r(sigma) (the uniform chain is one deterministic run)"),
+        "factorisation E_p(t; sigma, gamma) = E_p(t; sigma, 0) e^{-r gamma t} with r independent of sigma, r(sigma) = r(0)",
+    )
 }
 
 fn findings(a: &All, p: &Params) -> Result<Vec<String>, FigureError> {

@@ -265,28 +265,59 @@ fn claims(ens: &[(Ensemble, Ensemble)], dt: (f64, f64), p: &Params) -> Vec<Claim
                 .near(1.0, 0.05, "the paper's law, read off a log-scale plot: 5 % as for sph.energy_early"),
             "the paper's energy law (eq:timedep and Fig. 7) with gamma = <gamma_k>",
         ));
-        let (a, b) = (e1.stat(|o| o.vb), e2.stat(|o| o.vb));
-        out.push(predicted(
-            with_se(random, j.claim(&format!("ext03.vb.{}", tag(sigma)), format!("sigma = {sigma}: ensemble mean of v_b(t) / eq:vbhertz(<gamma>, t) at gamma t = {} (v_b interpolated between the ejections around t, in the prescribed reading).", p.gamma_t_vb)).values((a.mean, b.mean)), a)
-                .near(1.0, 0.05, "5 %, as for sph.vb_prefactor_ratio"),
-            "the paper's eq:vbhertz with gamma = <gamma_k>",
-        ));
+        out.push(vb_claim(&j, (e1, e2), (&ens[0].0, &ens[0].1), p));
         if random {
             let (a, b) = (e1.stat(|o| o.local), e2.stat(|o| o.local));
             out.push(predicted(
                 with_se(random, j.claim(&format!("ext03.vb_local.{}", tag(sigma)), format!("sigma = {sigma}: per chain, the least-squares slope of y_k = v_b,k / eq:vbhertz(<gamma>, t_k) against x_k = gamma_k/<gamma> over the ejections at gamma t in {:?}, divided by the mean of y_k; ensemble mean.", p.gamma_t_local)).values((a.mean, b.mean)), a)
-                    .near(1.0, 0.1, "1 if v_b is set by the ejected granule's own gamma_k, 0 if only by <gamma>; 10 %"),
+                    .near(1.0, 0.1, "1 if v_b is set by the ejected granule's own gamma_k, 0 if only by <gamma>; acceptance band, a choice: 10 %, a tenth of the distance between the two readings (no prediction of the local law's accuracy is known)"),
                 "a local law v_b,k ~ gamma_k (eq:vbhertz read granule by granule)",
             ));
             let (a, b) = (e1.stat(|o| o.pulse), e2.stat(|o| o.pulse));
             out.push(predicted(
                 with_se(random, j.claim(&format!("ext03.vb_pulse.{}", tag(sigma)), format!("sigma = {sigma}: as ext03.vb_local.{}, against the friction of the pulse, x_k = gamma_j/<gamma> averaged over the pulse width (pi/alpha, rounded) of granules ahead of the ejected one.", tag(sigma))).values((a.mean, b.mean)), a)
-                    .near(1.0, 0.1, "1 if v_b is set by the friction the pulse feels as it leaves granule k; 10 %"),
+                    .near(1.0, 0.1, "1 if v_b is set by the friction the pulse feels as it leaves granule k, 0 if only by <gamma>; acceptance band, a choice: 10 %, a tenth of the distance between the two readings (no prediction of the pulse law's accuracy is known)"),
                 "eq:sphback's derivation, v_b = -P'/c + delta, with the pulse's momentum loss P' = -sum_j gamma_j v_j over the granules the pulse occupies",
             ));
         }
     }
     out
+}
+
+/// `ext03.vb.<tag>`: the uniform chain (sigma00) against eq:vbhertz; a
+/// random chain against the uniform chain of the same run (does disorder
+/// change v_b at fixed <gamma>?), the ratio of ensemble means with the
+/// ensemble standard error scaled by the uniform chain's value.
+fn vb_claim(
+    j: &Judge,
+    (e1, e2): (&Ensemble, &Ensemble),
+    (u1, u2): (&Ensemble, &Ensemble),
+    p: &Params,
+) -> Claim {
+    let sigma = e1.sigma;
+    let (a, b) = (e1.stat(|o| o.vb), e2.stat(|o| o.vb));
+    let id = format!("ext03.vb.{}", tag(sigma));
+    if sigma == 0.0 {
+        return predicted(
+            j.claim(&id, format!("sigma = 0: v_b(t) / eq:vbhertz(gamma, t) at gamma t = {} (v_b interpolated between the ejections around t, in the prescribed reading).", p.gamma_t_vb))
+                .values((a.mean, b.mean))
+                .near(1.0, 0.05, "acceptance band, a choice: 5 %, as for sph.vb_prefactor_ratio (the closed form's own accuracy is not known)"),
+            "the paper's eq:vbhertz",
+        );
+    }
+    let (r0, r0b) = (u1.stat(|o| o.vb).mean, u2.stat(|o| o.vb).mean);
+    let ratio = MeanSe {
+        mean: a.mean / r0,
+        se: a.se / r0.abs(),
+        count: a.count,
+    };
+    predicted(
+        j.claim(&id, format!("sigma = {sigma}: ensemble mean of v_b(t) divided by v_b(t) of the uniform chain (sigma = 0, same <gamma> = {}, same time step) at gamma t = {} (v_b interpolated between the ejections around t, in the prescribed reading); does disorder change v_b at fixed <gamma>? (The ratio to eq:vbhertz with <gamma> is a note.)", p.gamma, p.gamma_t_vb))
+            .values((ratio.mean, b.mean / r0b))
+            .ensemble(ratio.se, ratio.count)
+            .near(1.0, 0.0, "none: the tolerance holds only the time-step difference and the ensemble standard error (the uniform chain is one deterministic run)"),
+        "v_b unchanged by friction disorder at fixed <gamma> (eq:vbhertz depends on <gamma> only)",
+    )
 }
 
 /// The ensemble part of the tolerance, for a random chain.

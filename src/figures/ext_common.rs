@@ -167,7 +167,7 @@ pub fn duration(secs: f64) -> String {
 /// "m +- se" of an ensemble, "m" for a single chain (no standard error).
 pub fn pm(m: &MeanSe) -> String {
     if m.se.is_finite() {
-        format!("{} +- {}", sig3(m.mean), sig3(m.se))
+        format!("{} +- {}", sig3(m.mean), sig2(m.se))
     } else {
         sig3(m.mean)
     }
@@ -176,4 +176,13 @@ pub fn pm(m: &MeanSe) -> String {
 /// `x` to 3 decimals, for findings.
 pub fn sig3(x: f64) -> String {
     format!("{x:.3}")
+}
+
+/// `x` to 2 significant figures (a standard error: "0.00034", not "0.000").
+pub fn sig2(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let decimals = (1 - x.abs().log10().floor() as i64).max(0) as usize;
+    format!("{x:.decimals$}")
 }

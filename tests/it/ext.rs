@@ -98,3 +98,16 @@ fn an_ensemble_stage_lists_its_seeds_and_the_report_opens_beyond_the_paper() {
     );
     let _ = std::fs::remove_dir_all(&root);
 }
+
+#[test]
+fn a_standard_error_is_printed_to_two_significant_figures() {
+    assert_eq!(ec::sig2(0.000_345), "0.00034");
+    assert_eq!(ec::sig2(0.0123), "0.012");
+    assert_eq!(ec::sig2(12.3), "12");
+    let m = ec::MeanSe {
+        mean: 1.0,
+        se: 2.5e-4,
+        count: 64,
+    };
+    assert_eq!(ec::pm(&m), "1.000 +- 0.00025", "not \"0.000\"");
+}
