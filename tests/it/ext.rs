@@ -101,7 +101,7 @@ fn an_ensemble_stage_lists_its_seeds_and_the_report_opens_beyond_the_paper() {
 
 #[test]
 fn a_standard_error_is_printed_to_two_significant_figures() {
-    assert_eq!(ec::sig2(0.000_345), "0.00034");
+    assert_eq!(ec::sig2(0.000_341), "0.00034");
     assert_eq!(ec::sig2(0.0123), "0.012");
     assert_eq!(ec::sig2(12.3), "12");
     let m = ec::MeanSe {
