@@ -111,3 +111,19 @@ fn a_standard_error_is_printed_to_two_significant_figures() {
     };
     assert_eq!(ec::pm(&m), "1.000 +- 0.00025", "not \"0.000\"");
 }
+
+#[test]
+fn the_taper_csv_gives_the_gamma_of_its_friction_runs() {
+    let root = super::figures::run_stage("ext01");
+    let csv = std::fs::read_to_string(root.join("data/ext01.csv")).unwrap();
+    let mut lines = csv.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "gamma").unwrap();
+    let p = granchain::figures::ext01_taper::PARAMS.of(Mode::Tiny);
+    assert!(p.gamma > 0.0);
+    for l in lines {
+        let g: f64 = l.split(',').nth(col).unwrap().parse().unwrap();
+        assert_eq!(g, p.gamma, "{l}");
+    }
+    let _ = std::fs::remove_dir_all(&root);
+}
