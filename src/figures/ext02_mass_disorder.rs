@@ -40,27 +40,21 @@ pub struct Params {
     pub k_probe: usize,
 }
 
+/// Full scale; quick mode runs it too (the stage costs seconds).
+const FULL: Params = Params {
+    sigmas: &[0.1, 0.3],
+    gamma: 0.01,
+    seeds: Seeds {
+        first: 0,
+        count: 64,
+    },
+    t_end: 60.0,
+    k_probe: 40,
+};
+
 pub const PARAMS: PerMode<Params> = PerMode {
-    full: Params {
-        sigmas: &[0.1, 0.3],
-        gamma: 0.01,
-        seeds: Seeds {
-            first: 0,
-            count: 64,
-        },
-        t_end: 60.0,
-        k_probe: 40,
-    },
-    quick: Params {
-        sigmas: &[0.1, 0.3],
-        gamma: 0.01,
-        seeds: Seeds {
-            first: 0,
-            count: 64,
-        },
-        t_end: 60.0,
-        k_probe: 40,
-    },
+    full: FULL,
+    quick: FULL,
     tiny: Params {
         sigmas: &[0.3],
         gamma: 0.01,

@@ -43,29 +43,22 @@ pub struct Params {
     pub gamma_t_local: (f64, f64),
 }
 
+/// Full scale; quick mode runs it too (the stage costs seconds).
+const FULL: Params = Params {
+    sigmas: &[0.5, 1.0],
+    gamma: 0.02,
+    seeds: Seeds {
+        first: 0,
+        count: 64,
+    },
+    gamma_t_end: 4.0,
+    gamma_t_vb: 2.0,
+    gamma_t_local: (1.0, 3.5),
+};
+
 pub const PARAMS: PerMode<Params> = PerMode {
-    full: Params {
-        sigmas: &[0.5, 1.0],
-        gamma: 0.02,
-        seeds: Seeds {
-            first: 0,
-            count: 64,
-        },
-        gamma_t_end: 4.0,
-        gamma_t_vb: 2.0,
-        gamma_t_local: (1.0, 3.5),
-    },
-    quick: Params {
-        sigmas: &[0.5, 1.0],
-        gamma: 0.02,
-        seeds: Seeds {
-            first: 0,
-            count: 64,
-        },
-        gamma_t_end: 4.0,
-        gamma_t_vb: 2.0,
-        gamma_t_local: (1.0, 3.5),
-    },
+    full: FULL,
+    quick: FULL,
     tiny: Params {
         sigmas: &[1.0],
         gamma: 0.05,
