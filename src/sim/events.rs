@@ -127,6 +127,12 @@ pub struct Recorder {
     seek_peak: Vec<u8>,
     /// ... or falling towards the first minimum after it. Neither: done.
     seek_min: Vec<u8>,
+    /// Per block of eight contacts (bit j: contact 8b + j): whether the
+    /// contact may have been closed at the previous step, see
+    /// [`OpenMargin`]; all set until a block's overlaps are first known.
+    maybe_closed: Vec<u8>,
+    /// `-tau`, the margin of `maybe_closed` ([`OpenMargin`]).
+    neg_margin: f64,
     /// Whether velocities are tracked at all (for minima or peaks) ...
     minima_on: bool,
     /// ... and whether the peaks are recorded.
@@ -137,6 +143,11 @@ pub struct Recorder {
 /// the kernels' loops hold plain slices.
 pub struct StepEvents<'a> {
     pub openings: &'a mut Vec<Opening>,
+    /// The recorder's `maybe_closed` bits: read and rewritten by the vector
+    /// kernel's blocks, set by the granules it leaves to the scalar tail.
+    pub maybe_closed: &'a mut [u8],
+    /// `-tau` ([`OpenMargin`]).
+    pub neg_margin: f64,
     /// `None` when minima are not tracked.
     pub tracker: Option<Tracker<'a>>,
 }
@@ -166,6 +177,8 @@ impl Recorder {
             [Vec::new(), Vec::new()]
         };
         Recorder {
+            maybe_closed: vec![0xff; blocks],
+            neg_margin: f64::NEG_INFINITY,
             minima_on: minima,
             peaks_on: peaks,
             openings: Vec::new(),
@@ -186,11 +199,22 @@ impl Recorder {
         }
     }
 
+    /// Sets the margin of the opening test's filter ([`OpenMargin`]).
+    pub fn set_open_margin(&mut self, margin: OpenMargin) {
+        self.neg_margin = -margin.tau;
+    }
+
     /// What step `index` of a chain of `len` granules records to.
     pub fn for_step(&mut self, index: u64, len: usize) -> StepEvents<'_> {
+        assert!(
+            self.maybe_closed.is_empty() || self.maybe_closed.len() * 8 >= len,
+            "kernel: recorder sized for another chain"
+        );
         if !self.minima_on {
             return StepEvents {
                 openings: &mut self.openings,
+                maybe_closed: &mut self.maybe_closed,
+                neg_margin: self.neg_margin,
                 tracker: None,
             };
         }
@@ -218,7 +242,78 @@ impl Recorder {
         };
         StepEvents {
             openings: &mut self.openings,
+            maybe_closed: &mut self.maybe_closed,
+            neg_margin: self.neg_margin,
             tracker: Some(tracker),
+        }
+    }
+}
+
+impl StepEvents<'_> {
+    /// Marks contact `k` as possibly closed (for a granule the scalar tail
+    /// steps, whose overlap the filter does not see).
+    #[inline(always)]
+    pub fn mark_maybe_closed(&mut self, k: usize) {
+        self.maybe_closed[k >> 3] |= 1 << (k & 7);
+    }
+}
+
+/// The margin `tau` of the filter in front of the vector kernel's opening
+/// test. A contact (k, k+1) opens in step n when its overlap at t_{n-1},
+/// reconstructed from the overlap `d` at t_n and the drift as
+/// `d - h (u_k - u_{k+1})`, is positive and `d <= 0`. The reconstruction
+/// differs from the overlap `d'` the step before computed from the positions
+/// at t_{n-1} only by rounding: by at most `2^-51 X` plus terms of order
+/// `2^-50 h |u|`, where `X` bounds the positions `|x|` (the rounding of
+/// `x + h u` in the drift of either granule, and of the differences, which
+/// are exact or tiny here). So an opening in step n needs `d' > -tau` for
+/// any `tau` above that bound. The blocks keep that bit per contact from the
+/// step before and skip the test where none is set: the recorded openings are
+/// those of the test alone.
+///
+/// `tau = 2^-40 X` with `X = 4 t_end V + 1`: `V = sqrt(2 E0 / m_min)` bounds
+/// every speed (no granule can take more than the initial energy E0;
+/// friction only removes energy), so `|x| <= t_end V` for the whole run,
+/// and the margin is 2^11 times the rounding bound on top of the factor 4.
+/// The driver checks the premise `|x| <= X / 2` at every stop and turns
+/// the filter off (`tau = inf`: every block tested) if it ever fails.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OpenMargin {
+    pub tau: f64,
+    /// `X`.
+    pub position_bound: f64,
+}
+
+impl OpenMargin {
+    /// The margin of a run lasting `t_end` from initial energy `energy`
+    /// with smallest mass `min_mass`.
+    pub fn new(t_end: f64, energy: f64, min_mass: f64) -> Self {
+        let speed = (2.0 * energy / min_mass).sqrt();
+        let position_bound = 4.0 * t_end * speed + 1.0;
+        let tau = position_bound * 2f64.powi(-40);
+        if tau.is_finite() {
+            OpenMargin {
+                tau,
+                position_bound,
+            }
+        } else {
+            OpenMargin::OFF
+        }
+    }
+
+    /// No filter: every block is tested.
+    pub const OFF: OpenMargin = OpenMargin {
+        tau: f64::INFINITY,
+        position_bound: f64::INFINITY,
+    };
+
+    /// This margin, or [`OpenMargin::OFF`] once positions reach
+    /// `max_abs_x > X / 2`, outside the premise.
+    pub fn checked(self, max_abs_x: f64) -> Self {
+        if max_abs_x <= 0.5 * self.position_bound {
+            self
+        } else {
+            OpenMargin::OFF
         }
     }
 }

@@ -25,6 +25,7 @@ pub mod observe;
 mod scheme;
 mod simd;
 pub mod spec;
+mod sqrt;
 mod step;
 #[cfg(test)]
 mod tests;
@@ -37,7 +38,7 @@ pub use observe::{
 pub use spec::{ForceLaw, RunSpec, SimError};
 pub use step::has_avx512;
 
-use events::Recorder;
+use events::{OpenMargin, Recorder};
 use law::{with_law, Law, WithLaw};
 use scheme::{
     synchronise, AlignedBuf, Coeffs, Granules, HeteroArrays, StepContext, Synced, Uniform, Window,
@@ -254,12 +255,17 @@ fn drive<L: Law, G: Granules, const EVENTS: bool>(
     } else {
         Recorder::default()
     };
+    let mut margin = open_margin(spec, &lc.1);
     let mut account = Account::new(&c, &lc.1);
     let mut synced = Synced::zeros(len);
     let (stops, stride) = stop_steps(spec, run.extra_stops);
     let total = spec.steps();
     let mut cur = 0u64;
     for &stop in &stops {
+        if EVENTS {
+            margin = margin.checked(max_abs(&state.x.as_slice()[..=state.end]));
+            rec.set_open_margin(margin);
+        }
         let steps = cur..stop;
         advance::<L, G, EVENTS>(lc, &c, &mut state, steps, (&mut rec, &mut account))?;
         cur = stop;
@@ -290,6 +296,21 @@ fn drive<L: Law, G: Granules, const EVENTS: bool>(
         reached: state.end + 1,
     };
     Ok((stats, rec.into_events()))
+}
+
+/// The margin of the opening filter of a run (`events::OpenMargin`).
+fn open_margin<G: Granules>(spec: &RunSpec, chain: &G) -> OpenMargin {
+    let min_mass = chain.params().map_or(1.0, |p| {
+        p.mass.iter().copied().fold(f64::INFINITY, f64::min)
+    });
+    OpenMargin::new(spec.t_end, spec.initial_energy(), min_mass)
+}
+
+/// The largest `|x|`, by the bits of `|x|`, whose order is that of the
+/// magnitudes (a NaN counts as above every number).
+fn max_abs(x: &[f64]) -> f64 {
+    let bits = x.iter().map(|v| v.to_bits() & !(1u64 << 63)).max();
+    f64::from_bits(bits.unwrap_or(0))
 }
 
 /// Steps `steps` (indices `n`, each from `t_n` to `t_{n+1}`), growing the

@@ -30,7 +30,8 @@ pub struct View<'a> {
 }
 
 /// Sums over the synchronised chain that the standard observers need; each is
-/// summed in granule order from the first granule.
+/// summed in granule order from its first granule (from -0.0, as iterator sums
+/// of f64 are).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Totals {
     /// Kinetic energy, sum of v^2 / 2.
@@ -42,6 +43,112 @@ pub struct Totals {
     /// The granule with the largest velocity (the first of equals), 0-based.
     pub k_max: usize,
     pub v_max: f64,
+    /// The forward pulse's first granule, 0-based ([`pulse_tail`] of `k_max`).
+    pub pulse_tail: usize,
+    /// The kinetic energy of granules `pulse_tail..=end` ...
+    pub pulse_kinetic: f64,
+    /// ... and the energy of contacts `pulse_tail - 1..=end` (from the one
+    /// joining the pulse to the granule behind it; see [`pulse_split`]).
+    pub pulse_potential: f64,
+}
+
+/// The per-granule values [`Totals`] are summed from, granules `0..=end`.
+pub struct Parts<'a> {
+    pub v: &'a [f64],
+    pub kinetic: &'a [f64],
+    pub contact: &'a [f64],
+    /// Masses for the momentum (`None`: unit masses, never multiplied).
+    pub mass: Option<&'a [f64]>,
+    /// A further per-granule value summed alongside (the driver's `w^2`).
+    pub extra: Option<&'a [f64]>,
+    pub end: usize,
+}
+
+/// The running sums of [`Parts::totals`].
+#[derive(Clone, Copy)]
+struct Running {
+    extra: f64,
+    kinetic: f64,
+    potential: f64,
+    momentum: f64,
+    pulse_kinetic: f64,
+    pulse_potential: f64,
+}
+
+impl Parts<'_> {
+    /// The sums, and the sum of `extra` (0 without it). The velocity maximum
+    /// and the pulse's tail are found first, so that one pass in granule order
+    /// forms every sum, the pulse's included, each in the order a pass of its
+    /// own would take.
+    pub fn totals(&self) -> (f64, Totals) {
+        let n = self.end + 1;
+        let (k_max, v_max) = first_max(&self.v[..n]);
+        let tail = pulse_tail(self.v, k_max);
+        let from = tail.saturating_sub(1);
+        let mut r = Running {
+            // The driver's sum of `w^2` always started from +0 (its terms are
+            // never -0, so either start gives the same bits).
+            extra: 0.0,
+            kinetic: -0.0,
+            potential: -0.0,
+            momentum: -0.0,
+            pulse_kinetic: -0.0,
+            pulse_potential: -0.0,
+        };
+        self.add::<false, false>(0..from, &mut r);
+        self.add::<false, true>(from..tail, &mut r);
+        self.add::<true, true>(tail..n, &mut r);
+        let totals = Totals {
+            kinetic: r.kinetic,
+            potential: r.potential,
+            momentum: r.momentum,
+            k_max,
+            v_max,
+            pulse_tail: tail,
+            pulse_kinetic: r.pulse_kinetic,
+            pulse_potential: r.pulse_potential,
+        };
+        (if self.extra.is_some() { r.extra } else { 0.0 }, totals)
+    }
+
+    /// Adds granules `range` to `r`; `PK`, `PP`: to the pulse's kinetic and
+    /// contact energy too.
+    #[inline(always)]
+    fn add<const PK: bool, const PP: bool>(&self, range: std::ops::Range<usize>, r: &mut Running) {
+        let mut s = *r;
+        for k in range {
+            let (kin, e, vk) = (self.kinetic[k], self.contact[k], self.v[k]);
+            if let Some(x) = self.extra {
+                s.extra += x[k];
+            }
+            s.kinetic += kin;
+            s.potential += e;
+            s.momentum += match self.mass {
+                None => vk,
+                Some(m) => m[k] * vk,
+            };
+            if PK {
+                s.pulse_kinetic += kin;
+            }
+            if PP {
+                s.pulse_potential += e;
+            }
+        }
+        *r = s;
+    }
+}
+
+/// The first largest value of `v` and its index (0 and -inf if none is
+/// above -inf).
+fn first_max(v: &[f64]) -> (usize, f64) {
+    let (mut k_max, mut v_max) = (0, f64::NEG_INFINITY);
+    for (k, &vk) in v.iter().enumerate() {
+        if vk > v_max {
+            v_max = vk;
+            k_max = k;
+        }
+    }
+    (k_max, v_max)
 }
 
 impl Totals {
@@ -49,23 +156,16 @@ impl Totals {
     /// another code, say): kinetic energy from `v`, contact energies as given,
     /// summed in granule order over `0..=end` like the driver's own.
     pub fn of(v: &[f64], contact_energy: &[f64], end: usize) -> Totals {
-        let mut t = Totals {
-            kinetic: -0.0,
-            potential: -0.0,
-            momentum: -0.0,
-            k_max: 0,
-            v_max: f64::NEG_INFINITY,
+        let kinetic: Vec<f64> = v[..=end].iter().map(|&vk| 0.5 * vk * vk).collect();
+        let parts = Parts {
+            v,
+            kinetic: &kinetic,
+            contact: contact_energy,
+            mass: None,
+            extra: None,
+            end,
         };
-        for (k, (&vk, &e)) in v[..=end].iter().zip(&contact_energy[..=end]).enumerate() {
-            t.kinetic += 0.5 * vk * vk;
-            t.potential += e;
-            t.momentum += vk;
-            if vk > t.v_max {
-                t.v_max = vk;
-                t.k_max = k;
-            }
-        }
-        t
+        parts.totals().1
     }
 }
 
@@ -114,14 +214,7 @@ pub struct Snapshot {
 /// is everything behind it. Returns `(k_max, first granule of the pulse)`, both
 /// 0-based.
 pub fn pulse_split(v: &[f64], end: usize) -> (usize, usize) {
-    let mut k_max = 0;
-    let mut v_max = f64::NEG_INFINITY;
-    for (k, &vk) in v[..=end].iter().enumerate() {
-        if vk > v_max {
-            v_max = vk;
-            k_max = k;
-        }
-    }
+    let (k_max, _) = first_max(&v[..=end]);
     (k_max, pulse_tail(v, k_max))
 }
 
@@ -179,11 +272,10 @@ impl Observer for EnergySeries {
             momentum,
             k_max,
             v_max,
+            pulse_tail: tail,
+            pulse_kinetic,
+            pulse_potential,
         } = view.totals;
-        let tail = pulse_tail(view.v, k_max);
-        let pulse_kinetic: f64 = view.kinetic_energy[tail..=view.end].iter().sum();
-        let from = tail.saturating_sub(1);
-        let pulse_potential: f64 = view.contact_energy[from..=view.end].iter().sum();
         let energy = kinetic + potential;
         let pulse_energy = pulse_kinetic + pulse_potential;
         self.samples.push(Sample {

@@ -42,7 +42,7 @@ use super::events::{opening, Crossing, Own, StepEvents};
 use super::ftz::{self, add, mul};
 use super::law::Law;
 use super::makeup::ChainArrays;
-use super::observe::Totals;
+use super::observe::{Parts, Totals};
 
 /// Granules per block of the kernels: one AVX-512 register of doubles.
 pub const B: usize = 8;
@@ -449,10 +449,14 @@ fn granule<A: Arith, L: Law, G: Granules, const EVENTS: bool>(
     let ha = A::mul(half_h, a);
     let w = A::add(u[k], ha);
     if EVENTS && k + 1 < x.len() {
-        let d_prev = A::sub(d, A::mul(c.h, A::sub(u[k], u[k + 1])));
-        if d_prev > 0.0 && d <= 0.0 {
-            let cross = Crossing { d_prev, d, w, a };
-            ev.openings.push(opening(k, cross, Own::of(p, c, k), ctx));
+        ev.mark_maybe_closed(k);
+        // Only an open contact can have opened: d_prev is formed for those.
+        if d <= 0.0 {
+            let d_prev = A::sub(d, A::mul(c.h, A::sub(u[k], u[k + 1])));
+            if d_prev > 0.0 {
+                let cross = Crossing { d_prev, d, w, a };
+                ev.openings.push(opening(k, cross, Own::of(p, c, k), ctx));
+            }
         }
     }
     if EVENTS {
@@ -709,36 +713,15 @@ fn synchronise_block_hetero<L: Law>(
 }
 
 /// The sums over granules `0..=end` of what [`synchronise`] wrote (the
-/// momentum `sum m_k v_k`).
+/// momentum `sum m_k v_k`), and `sum w^2`.
 fn sums<G: Granules>(chain: &G, out: &Synced, end: usize) -> (f64, Totals) {
-    let mut w2 = 0.0;
-    // Iterator sums of f64 start from -0.0; these do the same.
-    let mut t = Totals {
-        kinetic: -0.0,
-        potential: -0.0,
-        momentum: -0.0,
-        k_max: 0,
-        v_max: f64::NEG_INFINITY,
+    let parts = Parts {
+        v: &out.v,
+        kinetic: &out.kinetic,
+        contact: &out.contact,
+        mass: chain.params().map(|p| &p.mass[..]),
+        extra: Some(&out.w2),
+        end,
     };
-    let n = end + 1;
-    let rows = out.w2[..n]
-        .iter()
-        .zip(&out.kinetic[..n])
-        .zip(&out.contact[..n])
-        .zip(&out.v[..n]);
-    let mass = chain.params().map(|p| &p.mass[..n]);
-    for (k, (((&ww, &kin), &e), &vk)) in rows.enumerate() {
-        w2 += ww;
-        t.kinetic += kin;
-        t.potential += e;
-        t.momentum += match mass {
-            None => vk,
-            Some(m) => m[k] * vk,
-        };
-        if vk > t.v_max {
-            t.v_max = vk;
-            t.k_max = k;
-        }
-    }
-    (w2, t)
+    parts.totals()
 }

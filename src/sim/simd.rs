@@ -21,27 +21,63 @@ use super::scheme::{
     behind_front, scalar_tail, Carry, Granules, HeteroArrays, StepContext, Window, B, SQUARE_FRONT,
     WEIGHTED_SQUARE_MIN,
 };
+use super::sqrt;
 
+/// The contact forces of a block and, with `CLOSED`, the mask of its closed
+/// contacts (`d > 0`; else 0). `SOFT` chooses how a block of closed n = 5/2
+/// contacts takes its square roots (see [`three_halves`]).
 #[inline(always)]
-unsafe fn force<L: Law>(d: __m512d) -> __m512d {
+unsafe fn force<L: Law, const SOFT: bool, const CLOSED: bool>(d: __m512d) -> (__m512d, __mmask8) {
     let zero = _mm512_setzero_pd();
+    let closed = |d| _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d, zero);
     match L::KIND {
-        LawKind::Linear => _mm512_max_pd(d, zero),
-        LawKind::ThreeHalves => {
-            let dm = _mm512_max_pd(d, zero);
-            // `vsqrtpd` stays: an exactly rounded rsqrt14 + Newton root (commit
-            // d2844a5) made the bare compressed chain ~20% faster, but the
-            // paper's n = 5/2 runs, which track events, no faster (measured).
-            // Skip the square roots when every contact of the block is open.
-            if _mm512_cmp_pd_mask::<_CMP_GT_OQ>(dm, zero) == 0 {
-                zero
-            } else {
-                _mm512_mul_pd(dm, _mm512_sqrt_pd(dm))
-            }
+        // The same bits as `max(d, 0)` (+0 for d <= 0 and NaN), and the mask
+        // comes with it.
+        LawKind::Linear if CLOSED => {
+            let m = closed(d);
+            (_mm512_maskz_mov_pd(m, d), m)
         }
-        LawKind::Harmonic => d,
+        LawKind::Linear => (_mm512_max_pd(d, zero), 0),
+        LawKind::ThreeHalves => three_halves::<SOFT>(d),
+        LawKind::Harmonic => (d, if CLOSED { closed(d) } else { 0 }),
         LawKind::Other => unreachable!("no vector kernel for this law"),
     }
+}
+
+/// The n = 5/2 force `d sqrt(d)` for `d > 0`, 0 elsewhere (`law::HertzThreeHalves`),
+/// with the bits of `f64::sqrt` either way:
+///
+/// - with `SOFT`, a block whose every overlap lies in the range of `sim::sqrt`
+///   (closed contacts, behind the front) takes that module's correctly rounded
+///   root, which runs on the multiply-add ports;
+/// - any other block takes `vsqrtpd`, which runs on the divider, or nothing at
+///   all when every contact is open.
+///
+/// The kernel alternates the two from block to block, so that behind a
+/// sphere pulse, where every contact stays closed, the divider and the
+/// multiply-add ports work side by side: `vsqrtpd` alone is limited by the
+/// divider (about 20 cycles per block), the software root alone by the ports
+/// it shares with the rest of the step.
+#[inline(always)]
+unsafe fn three_halves<const SOFT: bool>(d: __m512d) -> (__m512d, __mmask8) {
+    let zero = _mm512_setzero_pd();
+    let dm = _mm512_max_pd(d, zero);
+    // `dm > 0` exactly where `d > 0` (max gives 0 for NaN).
+    let closed = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(dm, zero);
+    if closed == 0 {
+        return (zero, 0);
+    }
+    if SOFT && sqrt::in_range(d) == 0xff {
+        return (_mm512_mul_pd(d, sqrt::sqrt_in_range(d)), closed);
+    }
+    (_mm512_mul_pd(dm, _mm512_sqrt_pd(dm)), closed)
+}
+
+/// [`three_halves`] of eight overlaps, for the tests.
+#[cfg(test)]
+#[target_feature(enable = "avx512f,avx512dq")]
+pub(super) unsafe fn three_halves_lanes<const SOFT: bool>(d: &[f64; B]) -> [f64; B] {
+    lanes(three_halves::<SOFT>(_mm512_loadu_pd(d.as_ptr())).0)
 }
 
 /// `ftz::square` on eight lanes: `v^2` where it is normal, 0 elsewhere,
@@ -104,6 +140,12 @@ pub unsafe fn step_avx512<L: Law, G: Granules, const EVENTS: bool>(
     win.check_with(&chain);
     let end = win.end;
     let mut ev = rec.for_step(ctx.index, win.x.len());
+    if EVENTS {
+        assert!(
+            ev.maybe_closed.len() * 8 >= win.x.len(),
+            "kernel: recording events without a recorder"
+        );
+    }
     let c = &ctx.coeffs;
     let params = chain.params();
     let factor = |f: fn(&HeteroArrays) -> &super::scheme::AlignedBuf| {
@@ -114,6 +156,7 @@ pub unsafe fn step_avx512<L: Law, G: Granules, const EVENTS: bool>(
         vh: _mm512_set1_pd(c.h),
         vhh: _mm512_set1_pd(c.half_h),
         vq2: _mm512_set1_pd(c.q2),
+        neg_margin: _mm512_set1_pd(ev.neg_margin),
         xp: win.x.as_mut_ptr(),
         up: win.u.as_mut_ptr(),
         len: win.x.len(),
@@ -133,12 +176,11 @@ pub unsafe fn step_avx512<L: Law, G: Granules, const EVENTS: bool>(
     } else {
         Lanes::first(_mm512_setzero_pd(), _mm512_setzero_pd())
     };
-    // Plain squares behind the last SQUARE_FRONT granules, masked ones after.
-    while behind_front(st.k, end) && st.k + SQUARE_FRONT <= end {
-        block::<L, G, EVENTS, false>(&run, &mut st, &mut ev);
-    }
-    while behind_front(st.k, end) {
-        block::<L, G, EVENTS, true>(&run, &mut st, &mut ev);
+    // Velocity tracking is chosen once per step, not per block.
+    if EVENTS && ev.tracker.is_some() {
+        blocks::<L, G, EVENTS, true>(&run, &mut st, &mut ev, end);
+    } else {
+        blocks::<L, G, EVENTS, false>(&run, &mut st, &mut ev, end);
     }
     // The front granule by granule, exactly as the portable kernel does.
     let carry = Carry {
@@ -146,6 +188,35 @@ pub unsafe fn step_avx512<L: Law, G: Granules, const EVENTS: bool>(
         g_prev: lanes(st.g_prev)[B - 1],
     };
     scalar_tail::<L, G, EVENTS>((law, chain), ctx, win, (carry, lanes(st.acc)), &mut ev)
+}
+
+/// The step's blocks behind the front; with `TRACK`, velocity tracking
+/// (`ev.tracker` is there).
+#[inline(always)]
+unsafe fn blocks<L: Law, G: Granules, const EVENTS: bool, const TRACK: bool>(
+    run: &Run,
+    st: &mut Lanes,
+    ev: &mut StepEvents,
+    end: usize,
+) {
+    // Plain squares behind the last SQUARE_FRONT granules, masked ones after;
+    // blocks in pairs, the first taking `vsqrtpd`, the second the software
+    // root (`three_halves`).
+    let plain = |k: usize| behind_front(k, end) && k + SQUARE_FRONT <= end;
+    while plain(st.k) {
+        block::<L, G, EVENTS, TRACK, false, false>(run, st, ev);
+        if !plain(st.k) {
+            break;
+        }
+        block::<L, G, EVENTS, TRACK, false, true>(run, st, ev);
+    }
+    while behind_front(st.k, end) {
+        block::<L, G, EVENTS, TRACK, true, false>(run, st, ev);
+        if !behind_front(st.k, end) {
+            break;
+        }
+        block::<L, G, EVENTS, TRACK, true, true>(run, st, ev);
+    }
 }
 
 /// What a step's blocks share: the run's coefficients, the state, and a
@@ -156,6 +227,8 @@ struct Run<'a> {
     vh: __m512d,
     vhh: __m512d,
     vq2: __m512d,
+    /// `-tau` of the opening filter (`events::OpenMargin`).
+    neg_margin: __m512d,
     xp: *mut f64,
     up: *mut f64,
     len: usize,
@@ -191,9 +264,17 @@ impl Lanes {
 }
 
 /// One block of eight granules; with `MASKED`, `w^2` only where it is normal
-/// (for a heterogeneous chain: where `scheme::weighted_square` takes it).
+/// (for a heterogeneous chain: where `scheme::weighted_square` takes it);
+/// `SOFT` as in [`three_halves`].
 #[inline(always)]
-unsafe fn block<L: Law, G: Granules, const EVENTS: bool, const MASKED: bool>(
+unsafe fn block<
+    L: Law,
+    G: Granules,
+    const EVENTS: bool,
+    const TRACK: bool,
+    const MASKED: bool,
+    const SOFT: bool,
+>(
     run: &Run,
     st: &mut Lanes,
     ev: &mut StepEvents,
@@ -203,7 +284,7 @@ unsafe fn block<L: Law, G: Granules, const EVENTS: bool, const MASKED: bool>(
     // The velocities likewise (still the old ones: only k..k+7 are stored).
     let u_next = load_next(run.up, k, run.len);
     let d = _mm512_sub_pd(x0, shift_in(x0, x_next));
-    let g = force::<L>(d);
+    let (g, closed) = force::<L, SOFT, EVENTS>(d);
     // A heterogeneous chain's factors: k + B <= len, inside its arrays.
     let g = if G::HETERO {
         _mm512_mul_pd(_mm512_loadu_pd(run.pre.add(k)), g)
@@ -225,19 +306,14 @@ unsafe fn block<L: Law, G: Granules, const EVENTS: bool, const MASKED: bool>(
     let ha = _mm512_mul_pd(hh, a);
     let w = _mm512_add_pd(u0, ha);
     if EVENTS {
-        let block = Block {
-            k,
-            d,
-            u0,
-            // Loaded rather than shuffled: the shuffle port is the kernel's
-            // bottleneck, the load ports are not.
-            u1: _mm512_loadu_pd(run.up.add(k + 1)),
-            w,
-            a,
-        };
-        block_openings(&block, run.vh, (run.params, run.ctx), ev.openings);
-        if let Some(t) = ev.tracker.as_mut() {
-            block_minima(&block, (run.params, run.ctx), t);
+        // The block's values go to memory (`Block`) only on the rare paths
+        // that record an event, so that the hot loop keeps them in registers.
+        let block = (k, [d, u0, w, a]);
+        block_openings(block, closed, run, ev);
+        if TRACK {
+            // SAFETY: `blocks` takes TRACK only with a tracker.
+            let t = ev.tracker.as_mut().unwrap_unchecked();
+            block_minima(block, (run.params, run.ctx), t);
         }
     }
     let ww = match (G::HETERO, MASKED) {
@@ -268,15 +344,18 @@ unsafe fn block<L: Law, G: Granules, const EVENTS: bool, const MASKED: bool>(
     };
 }
 
+/// A block's start and values as the hot loop holds them: `[d, u0, w, a]`
+/// of [`Block`].
+type BlockVals = (usize, [__m512d; 4]);
+
 /// One block's values that event detection reads, granules `k..k+8`.
 #[derive(Clone, Copy)]
 struct Block {
     k: usize,
     /// Overlaps at t_n.
     d: __m512d,
-    /// Half-step velocities of the block, and shifted by one granule.
+    /// Half-step velocities of the block (still the old ones).
     u0: __m512d,
-    u1: __m512d,
     w: __m512d,
     a: __m512d,
 }
@@ -285,14 +364,50 @@ struct Block {
 /// led to x_n, `d_prev = d - h (u_k - u_{k+1})`, was positive and the one at t_n,
 /// `d`, is not. With gradual underflow `d - r > 0` exactly when `d > r`, so the
 /// test compares `d` with `h (u_k - u_{k+1})`, and `d_prev` itself is formed
-/// only for an opening.
+/// only for an opening. Only a contact with `d <= 0` that may have been closed
+/// the step before can have opened (`events::OpenMargin`), so the test runs
+/// only in blocks with such a contact; each block records which of its
+/// contacts may be closed now. Behind a pulse with friction every contact
+/// stays closed and one comparison decides; behind a frictionless one every
+/// contact is open and far apart, and two do.
 #[inline(always)]
-unsafe fn block_openings(b: &Block, vh: __m512d, pc: Factors, out: &mut Vec<Opening>) {
-    let drift = _mm512_mul_pd(vh, _mm512_sub_pd(b.u0, b.u1));
-    let opened = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(b.d, drift)
-        & _mm512_cmp_pd_mask::<_CMP_LE_OQ>(b.d, _mm512_setzero_pd());
+unsafe fn block_openings(
+    (k, [d, u0, w, a]): BlockVals,
+    closed: __mmask8,
+    run: &Run,
+    ev: &mut StepEvents,
+) {
+    // SAFETY: the recorder holds a bit per contact (checked per step), and
+    // k + B <= len.
+    let bits = ev.maybe_closed.get_unchecked_mut(k >> 3);
+    if closed == 0xff {
+        // Every overlap is positive: all may be closed.
+        *bits = 0xff;
+        return;
+    }
+    // `d <= 0`: the lanes not closed but a NaN, which fails every test below.
+    let open = !closed;
+    let was = *bits;
+    *bits = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d, run.neg_margin);
+    if was & open != 0 {
+        test_openings(open, Block { k, d, u0, w, a }, run, ev.openings);
+    }
+}
+
+/// The opening test of a block with candidates `open` (see
+/// [`block_openings`]), out of the hot loop.
+#[cold]
+#[inline(never)]
+#[target_feature(enable = "avx512f,avx512dq")]
+unsafe fn test_openings(open: __mmask8, b: Block, run: &Run, out: &mut Vec<Opening>) {
+    // The velocities of granules k+1..=k+8, not yet overwritten this step:
+    // loaded rather than shuffled (the shuffle port is the kernel's bottleneck).
+    let u1 = _mm512_loadu_pd(run.up.add(b.k + 1));
+    let drift = _mm512_mul_pd(run.vh, _mm512_sub_pd(b.u0, u1));
+    let opened = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(b.d, drift) & open;
     if opened != 0 {
-        push_openings(opened, *b, _mm512_sub_pd(b.d, drift), pc, out);
+        let pc = (run.params, run.ctx);
+        push_openings(opened, b, _mm512_sub_pd(b.d, drift), pc, out);
     }
 }
 
@@ -331,8 +446,8 @@ unsafe fn push_openings(
 /// Velocity tracking of the block, its peaks and minima (see
 /// `events::Tracker::track`, the same rule one granule at a time).
 #[inline(always)]
-unsafe fn block_minima(b: &Block, pc: Factors, t: &mut Tracker) {
-    let blk = b.k >> 3;
+unsafe fn block_minima((k, [d, u0, w, a]): BlockVals, pc: Factors, t: &mut Tracker) {
+    let blk = k >> 3;
     // SAFETY: the recorder holds a bit per granule, and k + B <= len.
     let (sp, sm) = (
         *t.seek_peak.get_unchecked(blk),
@@ -343,25 +458,27 @@ unsafe fn block_minima(b: &Block, pc: Factors, t: &mut Tracker) {
     if sp | sm == 0 {
         return;
     }
-    let w1 = _mm512_loadu_pd(t.last.as_ptr().add(b.k));
-    let dec = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(b.w, w1);
-    let inc = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(b.w, w1);
+    let w1 = _mm512_loadu_pd(t.last.as_ptr().add(k));
+    let dec = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(w, w1);
+    let inc = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(w, w1);
     let to_min = sp & dec;
     let done = sm & inc;
     *t.seek_peak.get_unchecked_mut(blk) = sp & !to_min;
     *t.seek_min.get_unchecked_mut(blk) = (sm | to_min) & !done;
-    let older = t.older.as_mut_ptr().add(b.k);
+    let older = t.older.as_mut_ptr().add(k);
     if done != 0 {
         let w2 = _mm512_loadu_pd(older);
-        push_extrema(done, *b, [w1, w2], pc, (vertex, &mut *t.minima));
+        let b = Block { k, d, u0, w, a };
+        push_extrema(done, b, [w1, w2], pc, (vertex, &mut *t.minima));
     }
     if to_min != 0 {
         if let Some(peaks) = t.peaks.as_mut() {
             let w2 = _mm512_loadu_pd(older);
-            push_extrema(to_min, *b, [w1, w2], pc, (peak, &mut **peaks));
+            let b = Block { k, d, u0, w, a };
+            push_extrema(to_min, b, [w1, w2], pc, (peak, &mut **peaks));
         }
     }
-    _mm512_storeu_pd(older, b.w);
+    _mm512_storeu_pd(older, w);
 }
 
 /// How an extremum inside the step is located (`events::vertex`,
