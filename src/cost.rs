@@ -174,8 +174,13 @@ pub fn memory_bytes(spec: &RunSpec, particle_steps: f64) -> f64 {
         } else {
             OPENINGS_DAMPED
         };
-        // An opening is 4 words, a minimum 3 (at most one per granule).
-        rate * particle_steps * 32.0 + granules * 24.0
+        // An opening is 4 words, a minimum 3 (at most one per granule); a
+        // spec may keep only each contact's first openings.
+        let openings = rate * particle_steps;
+        let openings = spec
+            .openings_per_contact
+            .map_or(openings, |k| openings.min(k as f64 * granules));
+        openings * 32.0 + granules * 24.0
     } else {
         0.0
     };

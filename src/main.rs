@@ -245,6 +245,15 @@ struct SimulateArgs {
     /// Record contact openings (the events table).
     #[arg(long, conflicts_with = "spec")]
     record_events: bool,
+    /// With --record-events, keep only the first N openings of each contact
+    /// (default: every opening, reopenings included).
+    #[arg(
+        long,
+        value_name = "N",
+        requires = "record_events",
+        conflicts_with = "spec"
+    )]
+    openings_per_contact: Option<u32>,
     /// With --record-events, also each granule's first velocity minimum.
     #[arg(long, requires = "record_events", conflicts_with = "spec")]
     record_minima: bool,
@@ -288,6 +297,7 @@ fn load_spec(args: &SimulateArgs) -> Result<RunSpec> {
     s.sample_interval = args.sample_interval;
     s.snapshot_times = args.snapshot_times.clone();
     s.record_events = args.record_events;
+    s.openings_per_contact = args.openings_per_contact;
     s.record_minima = args.record_minima;
     s.record_peaks = args.record_peaks;
     s.chain = chain_makeup(&args.chain)?;

@@ -102,8 +102,8 @@ pub fn t_end(gamma: f64, mode: Mode) -> f64 {
 }
 
 /// The standard run of a chain struck at granule 1: n, gamma, dt, t_end, with
-/// about 4000 samples of the energy series, contact openings and velocity
-/// minima recorded and snapshots at `snapshots` (those up to t_end). Stages
+/// about 4000 samples of the energy series, contact openings (the first two
+/// of each contact) and velocity minima recorded and snapshots at `snapshots` (those up to t_end). Stages
 /// that need the same physics build the same spec, so the run is shared and
 /// computed once.
 pub fn chain_run(n: f64, gamma: f64, dt: f64, t_end: f64, snapshots: &[f64]) -> RunSpec {
@@ -113,6 +113,9 @@ pub fn chain_run(n: f64, gamma: f64, dt: f64, t_end: f64, snapshots: &[f64]) -> 
     let steps_per_sample = ((t_end / 4000.0) / dt).round().max(1.0);
     s.sample_interval = steps_per_sample * dt;
     s.record_events = true;
+    // The stages read each contact's first opening and whether it reopened
+    // (`analysis::ejection`): the first two openings say both.
+    s.openings_per_contact = Some(2);
     s.record_minima = true;
     s.snapshot_times = snapshots.iter().copied().filter(|&t| t <= t_end).collect();
     s

@@ -115,7 +115,7 @@ pub struct Events {
 /// for it (struct of arrays, sized once per run).
 #[derive(Debug, Default)]
 pub struct Recorder {
-    pub openings: Vec<Opening>,
+    pub openings: OpeningLog,
     pub minima: Vec<Minimum>,
     pub peaks: Vec<Peak>,
     /// `w` of the last two steps, per granule: `history[i & 1]` holds the value
@@ -142,7 +142,7 @@ pub struct Recorder {
 /// What one step records to, borrowed from the recorder once per step so that
 /// the kernels' loops hold plain slices.
 pub struct StepEvents<'a> {
-    pub openings: &'a mut Vec<Opening>,
+    pub openings: &'a mut OpeningLog,
     /// The recorder's `maybe_closed` bits: read and rewritten by the vector
     /// kernel's blocks, set by the granules it leaves to the scalar tail.
     pub maybe_closed: &'a mut [u8],
@@ -168,6 +168,7 @@ pub struct Tracker<'a> {
 impl Recorder {
     /// A recorder for a chain of `len` granules; `minima` turns on the
     /// velocity tracking and the minima, `peaks` the tracking and the peaks.
+    /// It keeps every opening; see [`Recorder::keep_openings`].
     pub fn new(len: usize, minima: bool, peaks: bool) -> Self {
         let minima = minima || peaks;
         let blocks = len.div_ceil(8);
@@ -181,7 +182,7 @@ impl Recorder {
             neg_margin: f64::NEG_INFINITY,
             minima_on: minima,
             peaks_on: peaks,
-            openings: Vec::new(),
+            openings: OpeningLog::every(len),
             minima: Vec::new(),
             peaks: Vec::new(),
             history,
@@ -190,10 +191,16 @@ impl Recorder {
         }
     }
 
+    /// Keeps only the first `per_contact` openings of each contact from now
+    /// on (`None`: all).
+    pub fn keep_openings(&mut self, per_contact: Option<u32>) {
+        self.openings.limit = per_contact.unwrap_or(u32::MAX);
+    }
+
     /// The events recorded.
     pub fn into_events(self) -> Events {
         Events {
-            openings: self.openings,
+            openings: self.openings.list,
             minima: self.minima,
             peaks: self.peaks,
         }
@@ -245,6 +252,44 @@ impl Recorder {
             maybe_closed: &mut self.maybe_closed,
             neg_margin: self.neg_margin,
             tracker: Some(tracker),
+        }
+    }
+}
+
+/// The contact openings a run records: every one, or each contact's first
+/// `limit` (a reopening is recorded, or skipped, as it occurs, so the list
+/// stays in time order either way).
+#[derive(Debug, Default)]
+pub struct OpeningLog {
+    pub list: Vec<Opening>,
+    /// Openings seen per contact (0-based left granule), counted up to the
+    /// limit.
+    counts: Vec<u32>,
+    limit: u32,
+}
+
+impl OpeningLog {
+    /// A log that keeps every opening, for a chain of `len` granules.
+    fn every(len: usize) -> Self {
+        OpeningLog {
+            list: Vec::new(),
+            counts: vec![0; len],
+            limit: u32::MAX,
+        }
+    }
+
+    /// Records the opening of contact (k, k+1) that `make` computes, unless
+    /// the contact has had its share; `make` runs only if it is kept.
+    #[inline(always)]
+    pub fn record(&mut self, k: usize, make: impl FnOnce() -> Opening) {
+        if self.limit == u32::MAX {
+            self.list.push(make());
+            return;
+        }
+        let seen = &mut self.counts[k];
+        if *seen < self.limit {
+            *seen += 1;
+            self.list.push(make());
         }
     }
 }

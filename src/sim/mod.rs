@@ -251,7 +251,9 @@ fn drive<L: Law, G: Granules, const EVENTS: bool>(
     let mut state = State::new(spec, &c, &lc.1);
     let mut rec = if EVENTS {
         let minima = spec.record_events && spec.record_minima;
-        Recorder::new(len, minima, spec.record_peaks)
+        let mut rec = Recorder::new(len, minima, spec.record_peaks);
+        rec.keep_openings(spec.openings_per_contact);
+        rec
     } else {
         Recorder::default()
     };

@@ -455,7 +455,8 @@ fn granule<A: Arith, L: Law, G: Granules, const EVENTS: bool>(
             let d_prev = A::sub(d, A::mul(c.h, A::sub(u[k], u[k + 1])));
             if d_prev > 0.0 {
                 let cross = Crossing { d_prev, d, w, a };
-                ev.openings.push(opening(k, cross, Own::of(p, c, k), ctx));
+                ev.openings
+                    .record(k, || opening(k, cross, Own::of(p, c, k), ctx));
             }
         }
     }

@@ -13,7 +13,7 @@
 use std::arch::x86_64::*;
 
 use super::events::{
-    opening, peak, vertex, Crossing, Dip, Opening, Own, Recorder, StepEvents, Tracker,
+    opening, peak, vertex, Crossing, Dip, OpeningLog, Own, Recorder, StepEvents, Tracker,
 };
 use super::ftz::SQUARE_NORMAL;
 use super::law::{Law, LawKind};
@@ -395,51 +395,44 @@ unsafe fn block_openings(
 }
 
 /// The opening test of a block with candidates `open` (see
-/// [`block_openings`]), out of the hot loop.
+/// [`block_openings`]), and the openings it finds, out of the hot loop.
 #[cold]
 #[inline(never)]
 #[target_feature(enable = "avx512f,avx512dq")]
-unsafe fn test_openings(open: __mmask8, b: Block, run: &Run, out: &mut Vec<Opening>) {
+unsafe fn test_openings(open: __mmask8, b: Block, run: &Run, out: &mut OpeningLog) {
     // The velocities of granules k+1..=k+8, not yet overwritten this step:
     // loaded rather than shuffled (the shuffle port is the kernel's bottleneck).
     let u1 = _mm512_loadu_pd(run.up.add(b.k + 1));
     let drift = _mm512_mul_pd(run.vh, _mm512_sub_pd(b.u0, u1));
     let opened = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(b.d, drift) & open;
-    if opened != 0 {
-        let pc = (run.params, run.ctx);
-        push_openings(opened, b, _mm512_sub_pd(b.d, drift), pc, out);
+    if opened == 0 {
+        return;
     }
+    let d_prev = lanes(_mm512_sub_pd(b.d, drift));
+    let (dl, wl, al) = (lanes(b.d), lanes(b.w), lanes(b.a));
+    for_each_lane(opened, |j| {
+        let cross = Crossing {
+            d_prev: d_prev[j],
+            d: dl[j],
+            w: wl[j],
+            a: al[j],
+        };
+        let own = Own::of(run.params, &run.ctx.coeffs, b.k + j);
+        out.record(b.k + j, || opening(b.k + j, cross, own, run.ctx));
+    });
 }
 
 /// What the events read of the granules' own factors: a heterogeneous
 /// chain's arrays (`None` for the uniform chain) and the step.
 type Factors<'a> = (Option<&'a HeteroArrays>, &'a StepContext);
 
-/// The rare path: the block's openings one by one (the block is passed by
-/// value, so the hot loop keeps it in registers).
-#[cold]
-#[inline(never)]
-#[target_feature(enable = "avx512f,avx512dq")]
-unsafe fn push_openings(
-    opened: __mmask8,
-    b: Block,
-    d_prev: __m512d,
-    (p, ctx): Factors,
-    out: &mut Vec<Opening>,
-) {
-    let (dl, dpl, wl, al) = (lanes(b.d), lanes(d_prev), lanes(b.w), lanes(b.a));
-    let mut bits = opened;
+/// `f(j)` for each set bit `j` of `mask`, lowest first.
+#[inline(always)]
+fn for_each_lane(mask: __mmask8, mut f: impl FnMut(usize)) {
+    let mut bits = mask;
     while bits != 0 {
-        let j = bits.trailing_zeros() as usize;
+        f(bits.trailing_zeros() as usize);
         bits &= bits - 1;
-        let cross = Crossing {
-            d_prev: dpl[j],
-            d: dl[j],
-            w: wl[j],
-            a: al[j],
-        };
-        let own = Own::of(p, &ctx.coeffs, b.k + j);
-        out.push(opening(b.k + j, cross, own, ctx));
     }
 }
 
@@ -496,10 +489,7 @@ unsafe fn push_extrema<T>(
     (locate, out): Extrema<T>,
 ) {
     let (l1, l2, l0) = (lanes(w1), lanes(w2), lanes(b.w));
-    let mut bits = found;
-    while bits != 0 {
-        let j = bits.trailing_zeros() as usize;
-        bits &= bits - 1;
+    for_each_lane(found, |j| {
         let dip = Dip {
             w2: l2[j],
             w1: l1[j],
@@ -507,5 +497,5 @@ unsafe fn push_extrema<T>(
         };
         let q = Own::of(p, &ctx.coeffs, b.k + j).q;
         out.push(locate(b.k + j, dip, q, ctx));
-    }
+    });
 }

@@ -56,9 +56,15 @@ pub struct RunSpec {
     /// Record contact-opening events (needed for ejection velocities).
     #[serde(default)]
     pub record_events: bool,
+    /// With `record_events`, keep at most this many openings of each contact,
+    /// its first ones (`None`: every opening, reopenings included). Behind a
+    /// frictionless sphere pulse contacts rattle open and shut for the rest of
+    /// the run, millions of openings that a reading of the first opening and
+    /// of whether a contact reopened never uses.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub openings_per_contact: Option<u32>,
     /// With `record_events`, also track each granule's first velocity minimum
-    /// after its peak (the second reading of "moment of ejection"); it costs
-    /// about a third more per step.
+    /// after its peak (the second reading of "moment of ejection").
     #[serde(default)]
     pub record_minima: bool,
     /// Record each granule's first velocity peak (its time and velocity,
@@ -215,6 +221,7 @@ impl RunSpec {
             sample_interval: default_sample_interval(),
             snapshot_times: Vec::new(),
             record_events: false,
+            openings_per_contact: None,
             record_minima: false,
             record_peaks: false,
             chain: ChainMakeup::default(),
@@ -448,6 +455,12 @@ impl RunSpec {
         if !self.sample_interval.is_finite() || self.sample_interval < self.dt {
             let allowed = format!("must be finite and >= dt = {}", num(self.dt));
             return Err(invalid("sample_interval", self.sample_interval, allowed));
+        }
+        if let Some(k) = self.openings_per_contact {
+            if k == 0 {
+                let allowed = "at least 1 (or absent: every opening)";
+                return Err(invalid_count("openings_per_contact", 0, allowed));
+            }
         }
         Ok(())
     }

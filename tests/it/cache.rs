@@ -571,6 +571,11 @@ fn the_estimate_gives_memory_and_time() {
     // than the damped one, although it does less work.
     assert!(r.particle_steps < q.particle_steps && r.memory_bytes > 10.0 * q.memory_bytes);
     assert!(q.memory_bytes > cost::BASE_MEMORY_BYTES);
+    // Keeping each contact's first two openings bounds them by the chain.
+    let mut first_two = rattling.clone();
+    first_two.openings_per_contact = Some(2);
+    let f = cost::estimate(&first_two);
+    assert!(f.memory_bytes < r.memory_bytes / 10.0 && f.memory_bytes > cost::BASE_MEMORY_BYTES);
 }
 
 #[test]

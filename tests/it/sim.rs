@@ -415,6 +415,51 @@ fn contact_openings_are_located_inside_the_step() {
     assert!(first.v < 0.0);
 }
 
+/// A run keeping each contact's first two openings records exactly those of
+/// the run that keeps every opening, bit for bit and in the same order, and
+/// changes nothing else; zero is refused, naming the parameter. Frictionless
+/// spheres: the contacts behind the pulse rattle open and shut, many times.
+#[test]
+fn keeping_the_first_openings_of_each_contact_keeps_exactly_those() {
+    let mut every = spec(2.5, 0.0, 300.0, 0.01);
+    every.record_events = true;
+    every.record_minima = true;
+    let mut first_two = every.clone();
+    first_two.openings_per_contact = Some(2);
+    let (a, b) = (simulate(&every).unwrap(), simulate(&first_two).unwrap());
+    let mut seen = std::collections::HashMap::new();
+    let expected: Vec<_> = a
+        .openings
+        .iter()
+        .filter(|o| {
+            let c = seen.entry(o.granule).or_insert(0);
+            *c += 1;
+            *c <= 2
+        })
+        .map(|o| (o.granule, o.step, o.t.to_bits(), o.v.to_bits()))
+        .collect();
+    let got: Vec<_> = b
+        .openings
+        .iter()
+        .map(|o| (o.granule, o.step, o.t.to_bits(), o.v.to_bits()))
+        .collect();
+    assert!(
+        a.openings.len() > 4 * got.len() && seen.values().any(|&c| c > 2),
+        "the frictionless sphere run should rattle: {} openings of {} contacts",
+        a.openings.len(),
+        seen.len()
+    );
+    assert_eq!(got, expected);
+    assert_eq!(a.minima, b.minima);
+    assert_eq!(a.samples, b.samples);
+    let mut zero = every.clone();
+    zero.openings_per_contact = Some(0);
+    match simulate(&zero) {
+        Err(SimError::InvalidParameter { name, .. }) => assert_eq!(name, "openings_per_contact"),
+        other => panic!("expected an invalid openings_per_contact, got {other:?}"),
+    }
+}
+
 /// Right-hand side of eq:motion_rescaled for an independent integrator.
 fn rhs(n: f64, gamma: f64, x: &[f64], v: &[f64], dx: &mut [f64], dv: &mut [f64]) {
     let l = x.len();
