@@ -14,5 +14,6 @@ pub mod plot;
 pub mod report;
 pub mod sim;
 pub mod store;
+pub mod system;
 pub mod table;
 pub mod theory;

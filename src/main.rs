@@ -387,7 +387,8 @@ fn memory_available() -> Option<u64> {
 
 /// A run estimated at a minute or more says so, and how long, before it starts.
 fn announce_duration(spec: &RunSpec) {
-    let secs = spec.estimated_seconds();
+    let cost = granchain::cost::estimate(spec);
+    let secs = cost.wall_seconds;
     if secs < 60.0 {
         return;
     }
@@ -398,7 +399,7 @@ fn announce_duration(spec: &RunSpec) {
     };
     eprintln!(
         "note: this run is estimated at about {value:.1} {unit} on one core ({:.1e} particle-steps); Ctrl-C stops it",
-        spec.estimated_particle_steps()
+        cost.particle_steps
     );
 }
 
@@ -773,6 +774,58 @@ fn print_kernel_ratios(cold: &pipeline::RunSummary) {
     );
 }
 
+/// Runs above this many particle-steps get their recording overhead
+/// measured (the paper stages' four longest runs, which decide the makespan).
+const OVERHEAD_MIN_PARTICLE_STEPS: f64 = 2e9;
+
+/// What recording costs on the runs that decide the schedule: each run above
+/// [`OVERHEAD_MIN_PARTICLE_STEPS`] timed alone on one thread as the stages
+/// run it, and again integrated bare (no events, no snapshots, one sample at
+/// the end), so that both see the same chain states. Unlike the ratio to the
+/// bare kernel's standard problem, this separates the recording from the cost
+/// of the state itself: behind a sphere pulse with friction every contact
+/// stays closed and every block takes its square roots, which the struck
+/// standard problem, mostly at rest, does not.
+fn print_recording_overhead(specs: &[granchain::sim::RunSpec]) -> Result<()> {
+    let timed = |s: &granchain::sim::RunSpec| -> Result<(f64, u64)> {
+        let t = std::time::Instant::now();
+        let trace = granchain::sim::simulate(s)?;
+        Ok((t.elapsed().as_secs_f64(), trace.stats.particle_steps))
+    };
+    let mut worst: Option<(f64, String)> = None;
+    for spec in specs {
+        if granchain::cost::particle_steps(spec) < OVERHEAD_MIN_PARTICLE_STEPS {
+            continue;
+        }
+        let mut bare = spec.clone();
+        bare.record_events = false;
+        bare.record_minima = false;
+        bare.record_peaks = false;
+        bare.snapshot_times.clear();
+        bare.sample_interval = bare.t_end;
+        let ((with, steps), (without, _)) = (timed(spec)?, timed(&bare)?);
+        let ratio = with / without;
+        let label = format!(
+            "n={} gamma={} dt={} t_end={}",
+            spec.n, spec.gamma, spec.dt, spec.t_end
+        );
+        println!(
+            "recording overhead: ratio={ratio:.3} {label} ({with:.2} s as the stages run it, {without:.2} s bare; {:.3} ns per particle-step bare)",
+            without * 1e9 / steps as f64
+        );
+        if worst.as_ref().is_none_or(|w| ratio > w.0) {
+            worst = Some((ratio, label));
+        }
+    }
+    match worst {
+        Some((ratio, label)) => println!("worst recording overhead: ratio={ratio:.3} {label}"),
+        None => println!(
+            "worst recording overhead: no run above {OVERHEAD_MIN_PARTICLE_STEPS:e} particle-steps"
+        ),
+    }
+    Ok(())
+}
+
 fn bench_figures(quick: bool, cache: Option<PathBuf>) -> Result<()> {
     let parent = match cache_choice(cache)? {
         Some(dir) => dir,
@@ -825,6 +878,7 @@ fn bench_in(root: &Path, quick: bool) -> Result<()> {
     };
 
     print_kernel_ratios(&cold);
+    print_recording_overhead(&pipeline::planned_runs(&paper_opts)?)?;
     if let Some(s) = cold.schedule() {
         println!(
             "makespan: {:.2} s, bound {:.2} s = max(critical run {:.2} s, total {:.2} s / {} threads); makespan/bound={:.3} (critical: {})",

@@ -52,46 +52,9 @@ pub fn find_lmp() -> Option<PathBuf> {
         .find(|p| p.is_file())
 }
 
-fn is_root() -> bool {
-    Command::new("id")
-        .arg("-u")
-        .output()
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
-        .unwrap_or(false)
-}
-
-/// Run `apt-get args`, through sudo unless we are root.
+/// Run `apt-get args` (`system::apt_get`).
 fn apt_get(args: &[&str]) -> Result<(), LammpsError> {
-    let mut cmd = if is_root() {
-        Command::new("apt-get")
-    } else {
-        let mut c = Command::new("sudo");
-        c.arg("apt-get");
-        c
-    };
-    // Wait for apt's lock rather than fail: the Slurm test may be installing
-    // its own package at the same moment on a fresh machine.
-    let out = cmd
-        .args(["-o", "DPkg::Lock::Timeout=300"])
-        .args(args)
-        .env("DEBIAN_FRONTEND", "noninteractive")
-        .output()
-        .map_err(|e| LammpsError::Install(format!("cannot run apt-get: {e}")))?;
-    if !out.status.success() {
-        let err = String::from_utf8_lossy(&out.stderr);
-        let last = err
-            .lines()
-            .rev()
-            .find(|l| !l.trim().is_empty())
-            .unwrap_or("");
-        return Err(LammpsError::Install(format!(
-            "apt-get {} exited with {}: {}",
-            args.join(" "),
-            out.status,
-            last.trim()
-        )));
-    }
-    Ok(())
+    crate::system::apt_get(args).map_err(LammpsError::Install)
 }
 
 /// The `lmp` binary: the one on PATH, or Debian's `lammps` package installed

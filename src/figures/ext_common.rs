@@ -122,21 +122,18 @@ pub fn push_band(panel: &mut Panel, label: &str, points: &[(f64, MeanSe)], color
 }
 
 /// The work of a stage's runs and what a larger study would take: one
-/// sentence computed from the run specifications (`RunSpec::
-/// estimated_particle_steps`, `estimated_seconds`, both estimates).
+/// sentence computed from the run specifications (`cost::estimate`: the
+/// particle-steps and the wall time on one core, both estimates).
 pub fn budget(stage_runs: &[RunSpec], full_scale: &[(usize, RunSpec)], what: &str) -> String {
-    let here: f64 = stage_runs
-        .iter()
-        .map(|s| s.estimated_particle_steps())
-        .sum();
+    let here: f64 = stage_runs.iter().map(crate::cost::particle_steps).sum();
     let runs: usize = full_scale.iter().map(|(c, _)| c).sum();
     let steps: f64 = full_scale
         .iter()
-        .map(|(c, s)| *c as f64 * s.estimated_particle_steps())
+        .map(|(c, s)| *c as f64 * crate::cost::particle_steps(s))
         .sum();
     let secs: f64 = full_scale
         .iter()
-        .map(|(c, s)| *c as f64 * s.estimated_seconds())
+        .map(|(c, s)| *c as f64 * crate::cost::estimate(s).wall_seconds)
         .sum();
     let head = format!(
         "Budget: this stage ran {} runs, about {:.2e} particle-steps (estimated).",
@@ -147,7 +144,7 @@ pub fn budget(stage_runs: &[RunSpec], full_scale: &[(usize, RunSpec)], what: &st
         return head;
     }
     format!(
-        "{head} {what} would need {runs} runs, about {steps:.2e} particle-steps: about {} of one core at the simulator's nominal cost per particle-step, {} on 2 cores.",
+        "{head} {what} would need {runs} runs, about {steps:.2e} particle-steps: about {} of one core at the kernel's measured speed with the pipeline's overhead allowance, {} on 2 cores.",
         duration(secs),
         duration(secs / 2.0)
     )

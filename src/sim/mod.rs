@@ -8,8 +8,9 @@
 //! and friction coefficients), `law` (force laws), `scheme` (the step's
 //! arithmetic, shared by both kernels), `ftz` (flush-to-zero arithmetic for
 //! the front of the window), `kernel` and `simd` (the portable and the AVX-512
-//! kernel), `step` (which of them runs), `events` (openings, peaks and
-//! minima), `observe` (observers and the trace), this file (the driver).
+//! kernel; `sqrt`, the latter's software square root), `step` (which of them
+//! runs), `events` (openings, peaks and minima), `observe` (observers and the
+//! trace), this file (the driver).
 //!
 //! The uniform chain (the paper's) runs the kernels' uniform path, which
 //! reads no per-granule parameters; any other make-up runs their

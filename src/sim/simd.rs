@@ -3,7 +3,10 @@
 //! n = 5/2, harmonic). It computes the same IEEE operations in the same order
 //! as the portable kernel (separate multiplies and adds, never fused), so the
 //! two agree to the last bit; a test checks it. Event detection is vectorised
-//! as masks, and only the rare events themselves leave the vector loop. Like
+//! as masks, and only the rare events themselves leave the vector loop (the
+//! block's values go to memory only then). For n = 5/2 every other block
+//! takes its square roots in software (`sim::sqrt`, correctly rounded), so
+//! that the divider and the multiply-add ports share the work. Like
 //! the portable kernel it is compiled once for the uniform chain and once for
 //! a heterogeneous one (`scheme::Granules`), whose blocks also load the
 //! per-granule factors.
@@ -367,9 +370,10 @@ struct Block {
 /// only for an opening. Only a contact with `d <= 0` that may have been closed
 /// the step before can have opened (`events::OpenMargin`), so the test runs
 /// only in blocks with such a contact; each block records which of its
-/// contacts may be closed now. Behind a pulse with friction every contact
-/// stays closed and one comparison decides; behind a frictionless one every
-/// contact is open and far apart, and two do.
+/// contacts may be closed now. `closed` (`d > 0`) comes with the force
+/// ([`force`]): behind a pulse with friction every contact stays closed and it
+/// alone decides; behind a frictionless one every contact is open and far
+/// apart, and one comparison more does.
 #[inline(always)]
 unsafe fn block_openings(
     (k, [d, u0, w, a]): BlockVals,

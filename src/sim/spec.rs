@@ -199,13 +199,6 @@ pub(super) fn invalid_count(
     }
 }
 
-/// Nominal wall nanoseconds per particle-step of a whole run, for time
-/// estimates only: the laws without `powf` (n = 2, 5/2, 3, harmonic) cost
-/// 0.3-1 ns, ...
-const NOMINAL_NS: f64 = 1.0;
-/// ... a `powf` per contact (any other exponent) tens of ns.
-const NOMINAL_NS_POWF: f64 = 30.0;
-
 impl RunSpec {
     /// A frictionless run with defaults for everything but `n` and `t_end`.
     pub fn new(n: f64, gamma: f64, t_end: f64) -> Self {
@@ -555,22 +548,5 @@ impl RunSpec {
             return Err(SimError::NotEnoughMemory { needed, available });
         }
         Ok(needed)
-    }
-
-    /// About how many granule updates the run does: each step updates the
-    /// granules reached so far, which grow roughly linearly in time to the
-    /// reach, so on average about half of it (the figure runs measure a
-    /// quarter to a half).
-    pub fn estimated_particle_steps(&self) -> f64 {
-        let window = (self.struck as f64 + 0.5 * self.reach() as f64).min(self.granules() as f64);
-        self.steps() as f64 * window
-    }
-
-    /// A rough wall time of the run on one core, in seconds: the estimated
-    /// particle-steps at a nominal cost per particle-step for the force law.
-    pub fn estimated_seconds(&self) -> f64 {
-        let fast = self.law == ForceLaw::Harmonic || [2.0, 2.5, 3.0].contains(&self.n);
-        let ns = if fast { NOMINAL_NS } else { NOMINAL_NS_POWF };
-        self.estimated_particle_steps() * ns * 1e-9
     }
 }

@@ -134,7 +134,7 @@ fn kernel_run<L: Law, G: Granules>(lc: (L, G), vector: bool, grow: bool, steps: 
         u: bits(&u),
         sums,
         ends,
-        openings: rec.openings.iter().map(opening_bits).collect(),
+        openings: rec.openings.list.iter().map(opening_bits).collect(),
         minima: rec.minima.iter().map(minimum_bits).collect(),
         peaks: rec.peaks.iter().map(peak_bits).collect(),
     }
@@ -393,13 +393,13 @@ fn two_body(arrays: &ChainArrays, h: f64) -> (f64, [f64; 2]) {
     let mut rec = Recorder::new(2, false, false);
     let mut win = Window::new(&mut x, &mut u, 1);
     let mut index = 0;
-    while rec.openings.is_empty() {
+    while rec.openings.list.is_empty() {
         let ctx = StepContext::new(c, index);
         step::<HertzThreeHalves, _, true>((HertzThreeHalves, &p), &ctx, &mut win, &mut rec);
         index += 1;
         assert!(index < 10_000_000, "the contact never opened");
     }
-    let t = rec.openings[0].t;
+    let t = rec.openings.list[0].t;
     let mut out = Synced::zeros(2);
     synchronise((HertzThreeHalves, &p), &c, (&x, &u), 1, &mut out);
     (t, [out.v[0], out.v[1]])

@@ -15,6 +15,7 @@ use std::time::{Duration, Instant};
 
 use granchain::cluster::{self, PlanPaths};
 use granchain::store::{Cache, Lookup};
+use granchain::system::{apt_get, is_root};
 
 use super::cluster::{granchain, ledger_bits, script_tasks, simulated_runs};
 use super::figures::temp_root;
@@ -41,14 +42,6 @@ fn find(program: &str) -> Option<PathBuf> {
         .chain(extra)
         .map(|d| d.join(program))
         .find(|p| p.is_file())
-}
-
-fn is_root() -> bool {
-    Command::new("id")
-        .arg("-u")
-        .output()
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
-        .unwrap_or(false)
 }
 
 /// Debian's slurm-wlm (slurmctld, slurmd, the client commands, munge), through
@@ -81,27 +74,6 @@ fn ensure_slurm() -> Result<(), String> {
 
 /// `apt-get args`, waiting for apt's locks: on a fresh machine another test
 /// (the LAMMPS cross-check) may be installing its package at the same time.
-fn apt_get(args: &[&str]) -> Result<(), String> {
-    let start = Instant::now();
-    loop {
-        let out = Command::new("apt-get")
-            .args(["-o", "DPkg::Lock::Timeout=300"])
-            .args(args)
-            .env("DEBIAN_FRONTEND", "noninteractive")
-            .output()
-            .map_err(|e| format!("cannot run apt-get: {e}"))?;
-        if out.status.success() {
-            return Ok(());
-        }
-        let err = String::from_utf8_lossy(&out.stderr);
-        let locked = err.contains("Could not get lock") || err.contains("Unable to lock");
-        if !locked || start.elapsed() > Duration::from_secs(300) {
-            return Err(format!("apt-get {} failed: {}", args.join(" "), err.trim()));
-        }
-        std::thread::sleep(Duration::from_secs(2));
-    }
-}
-
 /// A port no one listens on now (the OS picks it).
 fn free_port() -> u16 {
     std::net::TcpListener::bind("0.0.0.0:0")
