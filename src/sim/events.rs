@@ -265,6 +265,9 @@ pub struct OpeningLog {
     /// Openings seen per contact (0-based left granule), counted up to the
     /// limit.
     counts: Vec<u32>,
+    /// Per block of eight contacts (bit j: contact 8b + j): the contact has had
+    /// its share, so its openings need not be looked for.
+    exhausted: Vec<u8>,
     limit: u32,
 }
 
@@ -274,6 +277,7 @@ impl OpeningLog {
         OpeningLog {
             list: Vec::new(),
             counts: vec![0; len],
+            exhausted: vec![0; len.div_ceil(8)],
             limit: u32::MAX,
         }
     }
@@ -290,7 +294,25 @@ impl OpeningLog {
         if *seen < self.limit {
             *seen += 1;
             self.list.push(make());
+            if *seen == self.limit {
+                self.exhausted[k >> 3] |= 1 << (k & 7);
+            }
         }
+    }
+
+    /// Whether the log holds the state of a chain of `len` granules.
+    pub fn covers(&self, len: usize) -> bool {
+        self.counts.len() == len && self.exhausted.len() * 8 >= len
+    }
+
+    /// The contacts of block `b` (bit j: contact 8b + j) that have had their
+    /// share (none when every opening is kept).
+    ///
+    /// # Safety
+    /// `b` must be a block of the chain the log was made for.
+    #[inline(always)]
+    pub unsafe fn exhausted_unchecked(&self, b: usize) -> u8 {
+        *self.exhausted.get_unchecked(b)
     }
 }
 
@@ -308,20 +330,24 @@ impl StepEvents<'_> {
 /// reconstructed from the overlap `d` at t_n and the drift as
 /// `d - h (u_k - u_{k+1})`, is positive and `d <= 0`. The reconstruction
 /// differs from the overlap `d'` the step before computed from the positions
-/// at t_{n-1} only by rounding: by at most `2^-51 X` plus terms of order
-/// `2^-50 h |u|`, where `X` bounds the positions `|x|` (the rounding of
-/// `x + h u` in the drift of either granule, and of the differences, which
-/// are exact or tiny here). So an opening in step n needs `d' > -tau` for
-/// any `tau` above that bound. The blocks keep that bit per contact from the
-/// step before and skip the test where none is set: the recorded openings are
-/// those of the test alone.
+/// at t_{n-1} only by rounding. With `u = 2^-53`, `X'` the largest `|x|` at
+/// t_{n-1} and t_n and `U` the larger `|u|` of the two granules: the drift of
+/// either granule, `x + h u`, rounds by at most `u X'` each, the products
+/// `h u` and the difference of velocities by `4 u h U` together, and `d`
+/// itself (below `2 h U` in size when the test passes) by `2 u h U`; `d'`,
+/// the difference of nearby positions, rounds by at most `u |d'|`. So a
+/// passing test means `d' > -(2 u X' + 6 u h U)(1 + u)`, and an opening in
+/// step n needs `d' > -tau` for any `tau` above that. The blocks keep that
+/// bit per contact from the step before and skip the test where none is set:
+/// the recorded openings are those of the test alone.
 ///
-/// `tau = 2^-40 X` with `X = 4 t_end V + 1`: `V = sqrt(2 E0 / m_min)` bounds
+/// `tau = 2^-44 X` with `X = 4 t_end V + 1`: `V = sqrt(2 E0 / m_min)` bounds
 /// every speed (no granule can take more than the initial energy E0;
-/// friction only removes energy), so `|x| <= t_end V` for the whole run,
-/// and the margin is 2^11 times the rounding bound on top of the factor 4.
-/// The driver checks the premise `|x| <= X / 2` at every stop and turns
-/// the filter off (`tau = inf`: every block tested) if it ever fails.
+/// friction only removes energy), so `X' <= t_end V <= X / 4` and
+/// `h U <= X / 4`, and the bound above is at most `2u X = 2^-52 X`: the
+/// margin is 2^8 times it. The driver checks the premise `|x| <= X / 2` at
+/// every stop and turns the filter off (`tau = inf`: every block tested) if
+/// it ever fails.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OpenMargin {
     pub tau: f64,
@@ -335,7 +361,7 @@ impl OpenMargin {
     pub fn new(t_end: f64, energy: f64, min_mass: f64) -> Self {
         let speed = (2.0 * energy / min_mass).sqrt();
         let position_bound = 4.0 * t_end * speed + 1.0;
-        let tau = position_bound * 2f64.powi(-40);
+        let tau = position_bound * 2f64.powi(-44);
         if tau.is_finite() {
             OpenMargin {
                 tau,

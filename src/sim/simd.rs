@@ -145,7 +145,7 @@ pub unsafe fn step_avx512<L: Law, G: Granules, const EVENTS: bool>(
     let mut ev = rec.for_step(ctx.index, win.x.len());
     if EVENTS {
         assert!(
-            ev.maybe_closed.len() * 8 >= win.x.len(),
+            ev.maybe_closed.len() * 8 >= win.x.len() && ev.openings.covers(win.x.len()),
             "kernel: recording events without a recorder"
         );
     }
@@ -357,8 +357,6 @@ struct Block {
     k: usize,
     /// Overlaps at t_n.
     d: __m512d,
-    /// Half-step velocities of the block (still the old ones).
-    u0: __m512d,
     w: __m512d,
     a: __m512d,
 }
@@ -393,26 +391,36 @@ unsafe fn block_openings(
     let open = !closed;
     let was = *bits;
     *bits = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d, run.neg_margin);
-    if was & open != 0 {
-        test_openings(open, Block { k, d, u0, w, a }, run, ev.openings);
+    // A contact that has had its share of openings (`openings_per_contact`)
+    // need not be tested.
+    let candidates = was & open & !ev.openings.exhausted_unchecked(k >> 3);
+    if candidates == 0 {
+        return;
+    }
+    // The velocities of granules k+1..=k+8, not yet overwritten this step:
+    // loaded rather than shuffled (the shuffle port is the kernel's bottleneck).
+    let u1 = _mm512_loadu_pd(run.up.add(k + 1));
+    let drift = _mm512_mul_pd(run.vh, _mm512_sub_pd(u0, u1));
+    let opened = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d, drift) & candidates;
+    if opened != 0 {
+        let d_prev = _mm512_sub_pd(d, drift);
+        push_openings(opened, Block { k, d, w, a }, d_prev, run, ev.openings);
     }
 }
 
-/// The opening test of a block with candidates `open` (see
-/// [`block_openings`]), and the openings it finds, out of the hot loop.
+/// The openings `opened` of a block found by [`block_openings`], one by one,
+/// out of the hot loop (the block is passed by value, built only here).
 #[cold]
 #[inline(never)]
 #[target_feature(enable = "avx512f,avx512dq")]
-unsafe fn test_openings(open: __mmask8, b: Block, run: &Run, out: &mut OpeningLog) {
-    // The velocities of granules k+1..=k+8, not yet overwritten this step:
-    // loaded rather than shuffled (the shuffle port is the kernel's bottleneck).
-    let u1 = _mm512_loadu_pd(run.up.add(b.k + 1));
-    let drift = _mm512_mul_pd(run.vh, _mm512_sub_pd(b.u0, u1));
-    let opened = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(b.d, drift) & open;
-    if opened == 0 {
-        return;
-    }
-    let d_prev = lanes(_mm512_sub_pd(b.d, drift));
+unsafe fn push_openings(
+    opened: __mmask8,
+    b: Block,
+    d_prev: __m512d,
+    run: &Run,
+    out: &mut OpeningLog,
+) {
+    let d_prev = lanes(d_prev);
     let (dl, wl, al) = (lanes(b.d), lanes(b.w), lanes(b.a));
     for_each_lane(opened, |j| {
         let cross = Crossing {
@@ -443,7 +451,7 @@ fn for_each_lane(mask: __mmask8, mut f: impl FnMut(usize)) {
 /// Velocity tracking of the block, its peaks and minima (see
 /// `events::Tracker::track`, the same rule one granule at a time).
 #[inline(always)]
-unsafe fn block_minima((k, [d, u0, w, a]): BlockVals, pc: Factors, t: &mut Tracker) {
+unsafe fn block_minima((k, [d, _, w, a]): BlockVals, pc: Factors, t: &mut Tracker) {
     let blk = k >> 3;
     // SAFETY: the recorder holds a bit per granule, and k + B <= len.
     let (sp, sm) = (
@@ -465,13 +473,13 @@ unsafe fn block_minima((k, [d, u0, w, a]): BlockVals, pc: Factors, t: &mut Track
     let older = t.older.as_mut_ptr().add(k);
     if done != 0 {
         let w2 = _mm512_loadu_pd(older);
-        let b = Block { k, d, u0, w, a };
+        let b = Block { k, d, w, a };
         push_extrema(done, b, [w1, w2], pc, (vertex, &mut *t.minima));
     }
     if to_min != 0 {
         if let Some(peaks) = t.peaks.as_mut() {
             let w2 = _mm512_loadu_pd(older);
-            let b = Block { k, d, u0, w, a };
+            let b = Block { k, d, w, a };
             push_extrema(to_min, b, [w1, w2], pc, (peak, &mut **peaks));
         }
     }

@@ -770,13 +770,13 @@ mod fast_sqrt {
     }
 }
 
-/// The opening filter's margin: `2^-40 (4 t_end V + 1)`, `V` the largest
+/// The opening filter's margin: `2^-44 (4 t_end V + 1)`, `V` the largest
 /// speed the initial energy allows, and off once positions leave the premise.
 #[test]
 fn the_opening_filter_margin_follows_its_bound_and_turns_off_outside_it() {
     let m = OpenMargin::new(1000.0, 0.5, 1.0);
     assert_eq!(m.position_bound, 4001.0);
-    assert_eq!(m.tau, 4001.0 * 2f64.powi(-40));
+    assert_eq!(m.tau, 4001.0 * 2f64.powi(-44));
     // Lighter granules move faster: V = sqrt(2 E / m_min).
     let light = OpenMargin::new(1000.0, 0.5, 0.25);
     assert_eq!(light.position_bound, 8001.0);
