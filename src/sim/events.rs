@@ -115,7 +115,7 @@ pub struct Events {
 /// for it (struct of arrays, sized once per run).
 #[derive(Debug, Default)]
 pub struct Recorder {
-    pub openings: Vec<Opening>,
+    pub openings: OpeningLog,
     pub minima: Vec<Minimum>,
     pub peaks: Vec<Peak>,
     /// `w` of the last two steps, per granule: `history[i & 1]` holds the value
@@ -127,6 +127,12 @@ pub struct Recorder {
     seek_peak: Vec<u8>,
     /// ... or falling towards the first minimum after it. Neither: done.
     seek_min: Vec<u8>,
+    /// Per block of eight contacts (bit j: contact 8b + j): whether the
+    /// contact may have been closed at the previous step, see
+    /// [`OpenMargin`]; all set until a block's overlaps are first known.
+    maybe_closed: Vec<u8>,
+    /// `-tau`, the margin of `maybe_closed` ([`OpenMargin`]).
+    neg_margin: f64,
     /// Whether velocities are tracked at all (for minima or peaks) ...
     minima_on: bool,
     /// ... and whether the peaks are recorded.
@@ -136,7 +142,12 @@ pub struct Recorder {
 /// What one step records to, borrowed from the recorder once per step so that
 /// the kernels' loops hold plain slices.
 pub struct StepEvents<'a> {
-    pub openings: &'a mut Vec<Opening>,
+    pub openings: &'a mut OpeningLog,
+    /// The recorder's `maybe_closed` bits: read and rewritten by the vector
+    /// kernel's blocks, set by the granules it leaves to the scalar tail.
+    pub maybe_closed: &'a mut [u8],
+    /// `-tau` ([`OpenMargin`]).
+    pub neg_margin: f64,
     /// `None` when minima are not tracked.
     pub tracker: Option<Tracker<'a>>,
 }
@@ -157,6 +168,7 @@ pub struct Tracker<'a> {
 impl Recorder {
     /// A recorder for a chain of `len` granules; `minima` turns on the
     /// velocity tracking and the minima, `peaks` the tracking and the peaks.
+    /// It keeps every opening; see [`Recorder::keep_openings`].
     pub fn new(len: usize, minima: bool, peaks: bool) -> Self {
         let minima = minima || peaks;
         let blocks = len.div_ceil(8);
@@ -166,9 +178,11 @@ impl Recorder {
             [Vec::new(), Vec::new()]
         };
         Recorder {
+            maybe_closed: vec![0xff; blocks],
+            neg_margin: f64::NEG_INFINITY,
             minima_on: minima,
             peaks_on: peaks,
-            openings: Vec::new(),
+            openings: OpeningLog::every(len),
             minima: Vec::new(),
             peaks: Vec::new(),
             history,
@@ -177,20 +191,37 @@ impl Recorder {
         }
     }
 
+    /// Keeps only the first `per_contact` openings of each contact from now
+    /// on (`None`: all).
+    pub fn keep_openings(&mut self, per_contact: Option<u32>) {
+        self.openings.limit = per_contact.unwrap_or(u32::MAX);
+    }
+
     /// The events recorded.
     pub fn into_events(self) -> Events {
         Events {
-            openings: self.openings,
+            openings: self.openings.list,
             minima: self.minima,
             peaks: self.peaks,
         }
     }
 
+    /// Sets the margin of the opening test's filter ([`OpenMargin`]).
+    pub fn set_open_margin(&mut self, margin: OpenMargin) {
+        self.neg_margin = -margin.tau;
+    }
+
     /// What step `index` of a chain of `len` granules records to.
     pub fn for_step(&mut self, index: u64, len: usize) -> StepEvents<'_> {
+        assert!(
+            self.maybe_closed.is_empty() || self.maybe_closed.len() * 8 >= len,
+            "kernel: recorder sized for another chain"
+        );
         if !self.minima_on {
             return StepEvents {
                 openings: &mut self.openings,
+                maybe_closed: &mut self.maybe_closed,
+                neg_margin: self.neg_margin,
                 tracker: None,
             };
         }
@@ -218,7 +249,142 @@ impl Recorder {
         };
         StepEvents {
             openings: &mut self.openings,
+            maybe_closed: &mut self.maybe_closed,
+            neg_margin: self.neg_margin,
             tracker: Some(tracker),
+        }
+    }
+}
+
+/// The contact openings a run records: every one, or each contact's first
+/// `limit` (a reopening is recorded, or skipped, as it occurs, so the list
+/// stays in time order either way).
+#[derive(Debug, Default)]
+pub struct OpeningLog {
+    pub list: Vec<Opening>,
+    /// Openings seen per contact (0-based left granule), counted up to the
+    /// limit.
+    counts: Vec<u32>,
+    /// Per block of eight contacts (bit j: contact 8b + j): the contact has had
+    /// its share, so its openings need not be looked for.
+    exhausted: Vec<u8>,
+    limit: u32,
+}
+
+impl OpeningLog {
+    /// A log that keeps every opening, for a chain of `len` granules.
+    fn every(len: usize) -> Self {
+        OpeningLog {
+            list: Vec::new(),
+            counts: vec![0; len],
+            exhausted: vec![0; len.div_ceil(8)],
+            limit: u32::MAX,
+        }
+    }
+
+    /// Records the opening of contact (k, k+1) that `make` computes, unless
+    /// the contact has had its share; `make` runs only if it is kept.
+    #[inline(always)]
+    pub fn record(&mut self, k: usize, make: impl FnOnce() -> Opening) {
+        if self.limit == u32::MAX {
+            self.list.push(make());
+            return;
+        }
+        let seen = &mut self.counts[k];
+        if *seen < self.limit {
+            *seen += 1;
+            self.list.push(make());
+            if *seen == self.limit {
+                self.exhausted[k >> 3] |= 1 << (k & 7);
+            }
+        }
+    }
+
+    /// Whether the log holds the state of a chain of `len` granules.
+    pub fn covers(&self, len: usize) -> bool {
+        self.counts.len() == len && self.exhausted.len() * 8 >= len
+    }
+
+    /// The contacts of block `b` (bit j: contact 8b + j) that have had their
+    /// share (none when every opening is kept).
+    ///
+    /// # Safety
+    /// `b` must be a block of the chain the log was made for.
+    #[inline(always)]
+    pub unsafe fn exhausted_unchecked(&self, b: usize) -> u8 {
+        *self.exhausted.get_unchecked(b)
+    }
+}
+
+impl StepEvents<'_> {
+    /// Marks contact `k` as possibly closed (for a granule the scalar tail
+    /// steps, whose overlap the filter does not see).
+    #[inline(always)]
+    pub fn mark_maybe_closed(&mut self, k: usize) {
+        self.maybe_closed[k >> 3] |= 1 << (k & 7);
+    }
+}
+
+/// The margin `tau` of the filter in front of the vector kernel's opening
+/// test. A contact (k, k+1) opens in step n when its overlap at t_{n-1},
+/// reconstructed from the overlap `d` at t_n and the drift as
+/// `d - h (u_k - u_{k+1})`, is positive and `d <= 0`. The reconstruction
+/// differs from the overlap `d'` the step before computed from the positions
+/// at t_{n-1} only by rounding. With `u = 2^-53`, `X'` the largest `|x|` at
+/// t_{n-1} and t_n and `U` the larger `|u|` of the two granules: the drift of
+/// either granule, `x + h u`, rounds by at most `u X'` each, the products
+/// `h u` and the difference of velocities by `4 u h U` together, and `d`
+/// itself (below `2 h U` in size when the test passes) by `2 u h U`; `d'`,
+/// the difference of nearby positions, rounds by at most `u |d'|`. So a
+/// passing test means `d' > -(2 u X' + 6 u h U)(1 + u)`, and an opening in
+/// step n needs `d' > -tau` for any `tau` above that. The blocks keep that
+/// bit per contact from the step before and skip the test where none is set:
+/// the recorded openings are those of the test alone.
+///
+/// `tau = 2^-44 X` with `X = 4 t_end V + 1`: `V = sqrt(2 E0 / m_min)` bounds
+/// every speed (no granule can take more than the initial energy E0;
+/// friction only removes energy), so `X' <= t_end V <= X / 4` and
+/// `h U <= X / 4`, and the bound above is at most `2u X = 2^-52 X`: the
+/// margin is 2^8 times it. The driver checks the premise `|x| <= X / 2` at
+/// every stop and turns the filter off (`tau = inf`: every block tested) if
+/// it ever fails.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OpenMargin {
+    pub tau: f64,
+    /// `X`.
+    pub position_bound: f64,
+}
+
+impl OpenMargin {
+    /// The margin of a run lasting `t_end` from initial energy `energy`
+    /// with smallest mass `min_mass`.
+    pub fn new(t_end: f64, energy: f64, min_mass: f64) -> Self {
+        let speed = (2.0 * energy / min_mass).sqrt();
+        let position_bound = 4.0 * t_end * speed + 1.0;
+        let tau = position_bound * 2f64.powi(-44);
+        if tau.is_finite() {
+            OpenMargin {
+                tau,
+                position_bound,
+            }
+        } else {
+            OpenMargin::OFF
+        }
+    }
+
+    /// No filter: every block is tested.
+    pub const OFF: OpenMargin = OpenMargin {
+        tau: f64::INFINITY,
+        position_bound: f64::INFINITY,
+    };
+
+    /// This margin, or [`OpenMargin::OFF`] once positions reach
+    /// `max_abs_x > X / 2`, outside the premise.
+    pub fn checked(self, max_abs_x: f64) -> Self {
+        if max_abs_x <= 0.5 * self.position_bound {
+            self
+        } else {
+            OpenMargin::OFF
         }
     }
 }

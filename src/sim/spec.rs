@@ -56,9 +56,15 @@ pub struct RunSpec {
     /// Record contact-opening events (needed for ejection velocities).
     #[serde(default)]
     pub record_events: bool,
+    /// With `record_events`, keep at most this many openings of each contact,
+    /// its first ones (`None`: every opening, reopenings included). Behind a
+    /// frictionless sphere pulse contacts rattle open and shut for the rest of
+    /// the run, millions of openings that a reading of the first opening and
+    /// of whether a contact reopened never uses.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub openings_per_contact: Option<u32>,
     /// With `record_events`, also track each granule's first velocity minimum
-    /// after its peak (the second reading of "moment of ejection"); it costs
-    /// about a third more per step.
+    /// after its peak (the second reading of "moment of ejection").
     #[serde(default)]
     pub record_minima: bool,
     /// Record each granule's first velocity peak (its time and velocity,
@@ -193,13 +199,6 @@ pub(super) fn invalid_count(
     }
 }
 
-/// Nominal wall nanoseconds per particle-step of a whole run, for time
-/// estimates only: the laws without `powf` (n = 2, 5/2, 3, harmonic) cost
-/// 0.3-1 ns, ...
-const NOMINAL_NS: f64 = 1.0;
-/// ... a `powf` per contact (any other exponent) tens of ns.
-const NOMINAL_NS_POWF: f64 = 30.0;
-
 impl RunSpec {
     /// A frictionless run with defaults for everything but `n` and `t_end`.
     pub fn new(n: f64, gamma: f64, t_end: f64) -> Self {
@@ -215,6 +214,7 @@ impl RunSpec {
             sample_interval: default_sample_interval(),
             snapshot_times: Vec::new(),
             record_events: false,
+            openings_per_contact: None,
             record_minima: false,
             record_peaks: false,
             chain: ChainMakeup::default(),
@@ -449,6 +449,12 @@ impl RunSpec {
             let allowed = format!("must be finite and >= dt = {}", num(self.dt));
             return Err(invalid("sample_interval", self.sample_interval, allowed));
         }
+        if let Some(k) = self.openings_per_contact {
+            if k == 0 {
+                let allowed = "at least 1 (or absent: every opening)";
+                return Err(invalid_count("openings_per_contact", 0, allowed));
+            }
+        }
         Ok(())
     }
 
@@ -542,22 +548,5 @@ impl RunSpec {
             return Err(SimError::NotEnoughMemory { needed, available });
         }
         Ok(needed)
-    }
-
-    /// About how many granule updates the run does: each step updates the
-    /// granules reached so far, which grow roughly linearly in time to the
-    /// reach, so on average about half of it (the figure runs measure a
-    /// quarter to a half).
-    pub fn estimated_particle_steps(&self) -> f64 {
-        let window = (self.struck as f64 + 0.5 * self.reach() as f64).min(self.granules() as f64);
-        self.steps() as f64 * window
-    }
-
-    /// A rough wall time of the run on one core, in seconds: the estimated
-    /// particle-steps at a nominal cost per particle-step for the force law.
-    pub fn estimated_seconds(&self) -> f64 {
-        let fast = self.law == ForceLaw::Harmonic || [2.0, 2.5, 3.0].contains(&self.n);
-        let ns = if fast { NOMINAL_NS } else { NOMINAL_NS_POWF };
-        self.estimated_particle_steps() * ns * 1e-9
     }
 }
