@@ -435,48 +435,83 @@ impl Cache {
 // ---- the cache file format ----
 //
 // One Arrow IPC file (Feather v2) per run, its buffers zstd-compressed. The
-// table has one row; each column is a list holding one record field of the
-// whole run, named `<list>.<field>`: the samples, the snapshots (`snapshot.t`,
-// `snapshot.len`, and their profiles concatenated in `snapshot.x` and
-// `snapshot.v`), the contact openings and the velocity minima. f64 fields are
-// Float64 and counts and granule numbers UInt64, so integers stay integers and
-// every f64 keeps its bits; each list is stored as one contiguous buffer, so
-// reading and writing cost a copy and the compressor, not work per value. The
+// table has a row per record field of the run, in a fixed order: the samples
+// (`sample.*`), the snapshots (`snapshot.t`, `snapshot.len`, and their profiles
+// concatenated in `snapshot.x` and `snapshot.v`), the contact openings
+// (`opening.*`), the velocity minima (`minimum.*`) and the velocity peaks
+// (`peak.*`). Its three columns are `field` (that name), `codec` and `data`:
+// the field's values as 64-bit words (an f64's bits; counts, steps and granule
+// numbers as integers), little-endian, laid out as eight byte planes (every
+// word's lowest byte, then every word's second byte, ...). Codec `delta` first
+// replaces each word by its wrapping difference from the one before (the first
+// from 0); `plain` keeps the words as they are. So every f64 keeps its bits and every integer
+// its value, and the bytes that vary slowly along a field (signs, exponents,
+// the upper bits of a smooth series) sit next to each other, where zstd finds
+// them. One row per field and one buffer for all of them keep a small run's
+// file small; a record list with no records has rows whose data is empty.
+// Encoding and decoding are a pass over the words, besides the compressor. The
 // schema metadata holds the format tag, the spec and run statistics (JSON),
-// where the file came from, and a SHA-256 of the whole file, computed with
-// its own 64 hex digits as zeros and then written into place (see [`seal`]).
-// A file is parsed only once that checksum matches, so a truncated or damaged
-// file never reaches the decoder; it is read as a run only if its tag, spec
-// and every column agree.
+// where the file came from, and a SHA-256 of the whole file, computed with its
+// own 64 hex digits as zeros and then written into place (see [`seal`]). A file
+// is parsed only once that checksum matches, so a truncated or damaged file
+// never reaches the decoder; it is read as a run only if its tag, spec and
+// every field agree.
 
 /// Format tag of the cache files; a file with another tag is not read.
-/// (3: the velocity peaks, `peak.*`, added.)
-const TRACE_FORMAT: &str = "granchain-trace/3";
+/// (3: the velocity peaks, `peak.*`, added. 4: one row per field, byte
+/// planes, the `delta` codec.)
+const TRACE_FORMAT: &str = "granchain-trace/4";
 
-enum Values {
-    F64(Vec<f64>),
-    U64(Vec<u64>),
+/// How a field's words are stored (see the format note above).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Codec {
+    Plain,
+    Delta,
 }
 
-/// The trace's record lists as named columns, in the file's order.
-fn trace_columns(t: &Trace) -> Vec<(&'static str, Values)> {
-    fn f<T>(rows: &[T], get: impl Fn(&T) -> f64) -> Values {
-        Values::F64(rows.iter().map(get).collect())
+impl Codec {
+    fn name(self) -> &'static str {
+        match self {
+            Codec::Plain => "plain",
+            Codec::Delta => "delta",
+        }
     }
-    fn u<T>(rows: &[T], get: impl Fn(&T) -> u64) -> Values {
-        Values::U64(rows.iter().map(get).collect())
+
+    fn parse(name: &str) -> Result<Codec, String> {
+        match name {
+            "plain" => Ok(Codec::Plain),
+            "delta" => Ok(Codec::Delta),
+            other => Err(format!("unknown codec {other}")),
+        }
+    }
+
+    /// The codec a field is written with: differences, which shrink every
+    /// field of a run (measured) except two whose successive values are
+    /// unrelated: the granule and velocity of contact openings, which follow
+    /// each other in time order from all over the chain.
+    fn for_field(field: &str) -> Codec {
+        match field {
+            "opening.granule" | "opening.v" => Codec::Plain,
+            _ => Codec::Delta,
+        }
+    }
+}
+
+/// The trace's record fields as named words, in the file's order.
+fn trace_fields(t: &Trace) -> Vec<(&'static str, Vec<u64>)> {
+    fn f<T>(rows: &[T], get: impl Fn(&T) -> f64) -> Vec<u64> {
+        rows.iter().map(|r| get(r).to_bits()).collect()
+    }
+    fn u<T>(rows: &[T], get: impl Fn(&T) -> u64) -> Vec<u64> {
+        rows.iter().map(get).collect()
     }
     let s = &t.samples;
     let snaps = &t.snapshots;
     let o = &t.openings;
     let m = &t.minima;
-    let concat = |get: fn(&Snapshot) -> &Vec<f64>| {
-        Values::F64(
-            snaps
-                .iter()
-                .flat_map(|sn| get(sn).iter().copied())
-                .collect(),
-        )
+    let concat = |get: fn(&Snapshot) -> &Vec<f64>| -> Vec<u64> {
+        let profiles = snaps.iter().flat_map(|sn| get(sn).iter());
+        profiles.map(|x| x.to_bits()).collect()
     };
     vec![
         ("sample.t", f(s, |r| r.t)),
@@ -508,6 +543,53 @@ fn trace_columns(t: &Trace) -> Vec<(&'static str, Values)> {
     ]
 }
 
+/// The bytes of `words` under `codec`: (differences of) the words as eight
+/// byte planes.
+fn encode_words(words: &[u64], codec: Codec) -> Vec<u8> {
+    let diffs;
+    let words = match codec {
+        Codec::Plain => words,
+        Codec::Delta => {
+            let before = std::iter::once(0).chain(words.iter().copied());
+            diffs = words
+                .iter()
+                .zip(before)
+                .map(|(&w, prev)| w.wrapping_sub(prev))
+                .collect::<Vec<u64>>();
+            &diffs
+        }
+    };
+    let n = words.len();
+    let mut out = vec![0u8; 8 * n];
+    for (k, plane) in out.chunks_mut(n.max(1)).enumerate() {
+        for (b, &w) in plane.iter_mut().zip(words) {
+            *b = (w >> (8 * k)) as u8;
+        }
+    }
+    out
+}
+
+/// The words [`encode_words`] turned into `bytes`.
+fn decode_words(bytes: &[u8], codec: Codec) -> Result<Vec<u64>, String> {
+    if !bytes.len().is_multiple_of(8) {
+        return Err(format!("{} bytes are not whole words", bytes.len()));
+    }
+    let n = bytes.len() / 8;
+    let [p0, p1, p2, p3, p4, p5, p6, p7]: [&[u8]; 8] =
+        std::array::from_fn(|k| &bytes[k * n..(k + 1) * n]);
+    let mut words: Vec<u64> = (0..n)
+        .map(|i| u64::from_le_bytes([p0[i], p1[i], p2[i], p3[i], p4[i], p5[i], p6[i], p7[i]]))
+        .collect();
+    if codec == Codec::Delta {
+        let mut prev = 0u64;
+        for w in &mut words {
+            prev = prev.wrapping_add(*w);
+            *w = prev;
+        }
+    }
+    Ok(words)
+}
+
 /// The key of the whole-file checksum and the prefix of its value.
 const CHECKSUM_KEY: &str = "granchain.sha256";
 const CHECKSUM_PREFIX: &[u8] = b"sha256:";
@@ -515,8 +597,9 @@ const CHECKSUM_PREFIX: &[u8] = b"sha256:";
 const CHECKSUM_ZEROS: [u8; 64] = [b'0'; 64];
 /// The Arrow IPC file magic, at both ends of the file.
 const ARROW_MAGIC: &[u8] = b"ARROW1";
-/// The schema, where the checksum sits, is written near the start of the file
-/// and again in the footer: the checksum is looked for this far from either end.
+/// The schema metadata, where the checksum sits, is in the footer (an IPC
+/// writer may also write it near the start): the checksum is looked for this
+/// far from either end.
 const SCHEMA_REACH: usize = 1 << 16;
 
 /// Where the 64 hex digits of the checksum sit in a cache file: every copy
@@ -585,17 +668,6 @@ fn verify_seal(bytes: &[u8]) -> Result<(), String> {
     Ok(())
 }
 
-/// A column of one row holding the whole list.
-fn list_column(name: &str, values: Values) -> polars::prelude::Column {
-    let inner = match values {
-        Values::F64(v) => Float64Chunked::from_vec(name.into(), v).into_series(),
-        Values::U64(v) => UInt64Chunked::from_vec(name.into(), v).into_series(),
-    };
-    let mut ca: ListChunked = std::iter::once(Some(inner)).collect();
-    ca.rename(name.into());
-    ca.into_series().into()
-}
-
 /// Where a cache file came from, for someone who finds one on disk.
 fn cache_provenance(source_hash: &str) -> String {
     static COMMIT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
@@ -607,13 +679,32 @@ fn cache_provenance(source_hash: &str) -> String {
     )
 }
 
+/// The table of a cache file: a row per field, its name, codec and bytes.
+/// Each field's words are dropped once encoded, so that the trace, its
+/// encoded copy and one field at a time are all the memory it takes.
+fn fields_frame(trace: &Trace) -> Result<DataFrame, String> {
+    let fields = trace_fields(trace);
+    let (mut names, mut codecs) = (Vec::new(), Vec::new());
+    let mut data = BinaryChunkedBuilder::new("data".into(), fields.len());
+    for (name, words) in fields {
+        let codec = Codec::for_field(name);
+        data.append_value(encode_words(&words, codec));
+        names.push(name);
+        codecs.push(codec.name());
+    }
+    let cols = vec![
+        polars::prelude::Column::new("field".into(), names),
+        polars::prelude::Column::new("codec".into(), codecs),
+        data.finish().into_series().into(),
+    ];
+    DataFrame::new_infer_height(cols).map_err(|e| e.to_string())
+}
+
 /// The bytes of a cache file for `trace` (see the format note above).
 pub fn encode_trace(trace: &Trace, source_hash: &str) -> Result<Vec<u8>, String> {
-    let cols = trace_columns(trace);
+    let mut df = fields_frame(trace)?;
     let spec_json = serde_json::to_string(&trace.spec).map_err(|e| e.to_string())?;
     let stats_json = serde_json::to_string(&trace.stats).map_err(|e| e.to_string())?;
-    let frame_cols = cols.into_iter().map(|(n, v)| list_column(n, v)).collect();
-    let mut df = DataFrame::new(1, frame_cols).map_err(|e| e.to_string())?;
     let placeholder = format!(
         "{}{}",
         String::from_utf8_lossy(CHECKSUM_PREFIX),
@@ -630,6 +721,9 @@ pub fn encode_trace(trace: &Trace, source_hash: &str) -> Result<Vec<u8>, String>
     .map(|(k, v)| (k.into(), v.into()))
     .collect();
     let mut buf = Vec::new();
+    // Binary and text columns are written as polars holds them (Arrow's
+    // views, the default): plain binary would be 1 % smaller but take a
+    // third copy of the run's data to write.
     let mut writer = IpcWriter::new(&mut buf)
         .with_compression(Some(IpcCompression::ZSTD(Default::default())))
         .with_parallel(false);
@@ -639,26 +733,45 @@ pub fn encode_trace(trace: &Trace, source_hash: &str) -> Result<Vec<u8>, String>
     Ok(buf)
 }
 
-/// The one list in a column, as one contiguous array with no value missing.
-fn list_inner(col: &polars::prelude::Column) -> Result<Series, String> {
-    let name = col.name();
-    let list = col
-        .list()
-        .map_err(|_| format!("column {name} is not a list"))?;
-    if list.len() != 1 {
-        return Err(format!("column {name} has {} rows, not 1", list.len()));
-    }
-    let inner = list
-        .get_as_series(0)
-        .ok_or_else(|| format!("column {name} is empty"))?;
-    if inner.null_count() != 0 {
+/// The column `name` of the fields table, with no value missing.
+fn frame_column<'a>(df: &'a DataFrame, name: &str) -> Result<&'a polars::prelude::Column, String> {
+    let col = df
+        .column(name)
+        .map_err(|_| format!("column {name} is missing"))?;
+    if col.null_count() != 0 {
         return Err(format!("column {name} has missing values"));
     }
-    Ok(if inner.n_chunks() == 1 {
-        inner
-    } else {
-        inner.rechunk()
+    Ok(col)
+}
+
+/// The fields of a decoded table, by name, as words.
+fn fields_from(df: &DataFrame) -> Result<Vec<(String, Vec<u64>)>, String> {
+    if df.width() != 3 {
+        return Err(format!(
+            "{} columns, expected field, codec, data",
+            df.width()
+        ));
+    }
+    let not = |name: &str, what: &str| format!("column {name} is not {what}");
+    let field = frame_column(df, "field")?;
+    let field = field.str().map_err(|_| not("field", "text"))?;
+    let codec = frame_column(df, "codec")?;
+    let codec = codec.str().map_err(|_| not("codec", "text"))?;
+    let data = frame_column(df, "data")?;
+    let data = data.binary().map_err(|_| not("data", "binary"))?;
+    let rows = field.iter().zip(codec.iter()).zip(data.iter());
+    rows.map(|((name, codec), bytes)| {
+        let (name, codec, bytes) = (
+            name.unwrap_or(""),
+            codec.unwrap_or(""),
+            bytes.unwrap_or(&[]),
+        );
+        let words = Codec::parse(codec)
+            .and_then(|c| decode_words(bytes, c))
+            .map_err(|e| format!("field {name}: {e}"))?;
+        Ok((name.to_string(), words))
     })
+    .collect()
 }
 
 /// Read a cache file back; any mismatch (truncation, a flipped bit, another
@@ -687,66 +800,35 @@ pub fn decode_trace(bytes: &[u8]) -> Result<Trace, String> {
     let df = reader
         .finish()
         .map_err(|e| format!("unreadable columns: {e}"))?;
-    let mut cols = Vec::with_capacity(df.width());
-    for col in df.columns() {
-        match col.dtype() {
-            DataType::List(inner) if matches!(**inner, DataType::Float64 | DataType::UInt64) => {
-                cols.push((col.name().to_string(), list_inner(col)?));
-            }
-            other => return Err(format!("column {} has type {other}", col.name())),
-        }
-    }
-    let table = Columns {
-        cols,
-        used: std::cell::Cell::new(0),
-    };
+    let mut table = Columns(fields_from(&df)?);
     let trace = Trace {
         spec,
-        samples: samples_from(&table)?,
-        snapshots: snapshots_from(&table)?,
-        openings: openings_from(&table)?,
-        minima: minima_from(&table)?,
-        peaks: peaks_from(&table)?,
+        samples: samples_from(&mut table)?,
+        snapshots: snapshots_from(&mut table)?,
+        openings: openings_from(&mut table)?,
+        minima: minima_from(&mut table)?,
+        peaks: peaks_from(&mut table)?,
         stats,
     };
-    if table.used.get() != table.cols.len() {
-        return Err(format!(
-            "{} unexpected or repeated columns",
-            table.cols.len().abs_diff(table.used.get())
-        ));
+    if let Some((name, _)) = table.0.first() {
+        return Err(format!("unexpected or repeated field {name}"));
     }
     Ok(trace)
 }
 
-/// Decoded columns, each an array borrowed by the records being rebuilt
-/// (no copy besides the records themselves); `used` counts the look-ups, so
-/// that a column no record reads is noticed.
-struct Columns {
-    cols: Vec<(String, Series)>,
-    used: std::cell::Cell<usize>,
-}
+/// Decoded fields, each as words, taken out as the records are rebuilt (an
+/// f64 field turns into floats in place), so that a field no record reads, or
+/// one given twice, is left over.
+struct Columns(Vec<(String, Vec<u64>)>);
 
 impl Columns {
-    fn get(&self, name: &str) -> Result<&Series, String> {
-        let (_, s) = self
-            .cols
-            .iter()
-            .find(|(n, _)| n == name)
-            .ok_or_else(|| format!("column {name} is missing"))?;
-        self.used.set(self.used.get() + 1);
-        Ok(s)
+    fn u(&mut self, name: &str) -> Result<Vec<u64>, String> {
+        let i = self.0.iter().position(|(n, _)| n == name);
+        let i = i.ok_or_else(|| format!("field {name} is missing"))?;
+        Ok(self.0.swap_remove(i).1)
     }
-    fn f(&self, name: &str) -> Result<&[f64], String> {
-        self.get(name)?
-            .f64()
-            .and_then(|ca| ca.cont_slice())
-            .map_err(|_| format!("column {name} is not Float64"))
-    }
-    fn u(&self, name: &str) -> Result<&[u64], String> {
-        self.get(name)?
-            .u64()
-            .and_then(|ca| ca.cont_slice())
-            .map_err(|_| format!("column {name} is not UInt64"))
+    fn f(&mut self, name: &str) -> Result<Vec<f64>, String> {
+        Ok(self.u(name)?.into_iter().map(f64::from_bits).collect())
     }
 }
 
@@ -758,7 +840,7 @@ fn same_len(lens: &[usize], list: &str) -> Result<usize, String> {
     }
 }
 
-fn samples_from(c: &Columns) -> Result<Vec<Sample>, String> {
+fn samples_from(c: &mut Columns) -> Result<Vec<Sample>, String> {
     let (t, energy, kinetic, potential) = (
         c.f("sample.t")?,
         c.f("sample.energy")?,
@@ -812,7 +894,7 @@ fn samples_from(c: &Columns) -> Result<Vec<Sample>, String> {
         .collect())
 }
 
-fn snapshots_from(c: &Columns) -> Result<Vec<Snapshot>, String> {
+fn snapshots_from(c: &mut Columns) -> Result<Vec<Snapshot>, String> {
     let (t, lens, x, v) = (
         c.f("snapshot.t")?,
         c.u("snapshot.len")?,
@@ -826,7 +908,7 @@ fn snapshots_from(c: &Columns) -> Result<Vec<Snapshot>, String> {
     }
     let mut at = 0usize;
     Ok(t.iter()
-        .zip(lens)
+        .zip(&lens)
         .map(|(&t, &len)| {
             let r = at..at + len as usize;
             at += len as usize;
@@ -839,7 +921,7 @@ fn snapshots_from(c: &Columns) -> Result<Vec<Snapshot>, String> {
         .collect())
 }
 
-fn openings_from(c: &Columns) -> Result<Vec<Opening>, String> {
+fn openings_from(c: &mut Columns) -> Result<Vec<Opening>, String> {
     let (granule, step, t, v) = (
         c.u("opening.granule")?,
         c.u("opening.step")?,
@@ -857,7 +939,7 @@ fn openings_from(c: &Columns) -> Result<Vec<Opening>, String> {
         .collect())
 }
 
-fn minima_from(c: &Columns) -> Result<Vec<Minimum>, String> {
+fn minima_from(c: &mut Columns) -> Result<Vec<Minimum>, String> {
     let (granule, t, v) = (
         c.u("minimum.granule")?,
         c.f("minimum.t")?,
@@ -873,7 +955,7 @@ fn minima_from(c: &Columns) -> Result<Vec<Minimum>, String> {
         .collect())
 }
 
-fn peaks_from(c: &Columns) -> Result<Vec<Peak>, String> {
+fn peaks_from(c: &mut Columns) -> Result<Vec<Peak>, String> {
     let (granule, t, v) = (c.u("peak.granule")?, c.f("peak.t")?, c.f("peak.v")?);
     let n = same_len(&[granule.len(), t.len(), v.len()], "peak")?;
     Ok((0..n)

@@ -13,7 +13,7 @@ use granchain::cost;
 use granchain::figures::Mode;
 use granchain::pipeline::{self, Options, RunRecord, RunSummary};
 use granchain::sim::{
-    simulate, ForceLaw, Minimum, Opening, RunSpec, RunStats, Sample, Snapshot, Trace,
+    simulate, ForceLaw, Minimum, Opening, Peak, RunSpec, RunStats, Sample, Snapshot, Trace,
 };
 use granchain::store::{self, Cache, Lookup};
 
@@ -72,6 +72,20 @@ fn bits(t: &Trace) -> Vec<u64> {
     for &Minimum { granule, t, v } in &t.minima {
         out.extend([granule as u64, t.to_bits(), v.to_bits()]);
     }
+    for &Peak { granule, t, v } in &t.peaks {
+        out.extend([granule as u64, t.to_bits(), v.to_bits()]);
+    }
+    // The lengths, so that records moved from one list to the next differ.
+    out.extend(
+        [
+            t.samples.len(),
+            t.snapshots.len(),
+            t.openings.len(),
+            t.minima.len(),
+            t.peaks.len(),
+        ]
+        .map(|n| n as u64),
+    );
     let RunStats {
         steps,
         particle_steps,
@@ -102,31 +116,87 @@ fn eventful_run() -> Trace {
     t
 }
 
-/// The same trace with the values a format could get wrong: signed zeros,
-/// subnormals, extremes, infinities, and integers beyond 2^53 that an f64
-/// would round.
+/// The same trace with the values a format could get wrong, in every record
+/// list: signed zeros, subnormals, extremes, infinities, NaNs with payloads
+/// (quiet, signalling, negative), signs that alternate (differences that
+/// wrap), and integers beyond 2^53 that an f64 would round.
 fn awkward(mut t: Trace) -> Trace {
     let floats = [
         -0.0,
         0.0,
         f64::from_bits(1),
+        -f64::from_bits(1),
         f64::MIN_POSITIVE,
         f64::MAX,
         -f64::MAX,
         f64::INFINITY,
         f64::NEG_INFINITY,
+        f64::from_bits(0x7ff8_dead_beef_0001),
+        f64::from_bits(0xfff0_0000_0000_0001),
+        f64::NAN,
         1.0 / 3.0,
+        -2.5,
     ];
-    for (i, s) in t.samples.iter_mut().enumerate() {
-        s.energy = floats[i % floats.len()];
+    let mut i = 0;
+    let mut next = || {
+        i += 1;
+        floats[i % floats.len()]
+    };
+    for (k, s) in t.samples.iter_mut().enumerate() {
+        (s.energy, s.kinetic, s.potential) = (next(), next(), next());
+        (s.pulse_energy, s.back_energy, s.momentum) = (next(), next(), next());
         s.width = -0.0;
-        s.k_max = (1usize << 53) + 1 + i;
+        s.k_max = (1usize << 53) + 1 + k;
+        s.pulse_tail = if k % 2 == 0 { usize::MAX } else { 0 };
+    }
+    for o in t.openings.iter_mut().take(40) {
+        (o.t, o.v) = (next(), next());
     }
     t.openings[0].step = u64::MAX;
     t.openings[0].granule = usize::MAX;
+    for m in t.minima.iter_mut() {
+        (m.t, m.v) = (next(), next());
+    }
     t.minima[0].granule = (1usize << 60) + 3;
+    for p in t.peaks.iter_mut() {
+        (p.t, p.v) = (next(), next());
+    }
+    t.peaks[1].granule = usize::MAX;
     t.snapshots[0].v[0] = -0.0;
+    t.snapshots[1].x[2] = next();
+    t.snapshots[2].t = f64::NAN;
     t.stats.particle_steps = u64::MAX - 1;
+    t
+}
+
+/// The same trace with no records in `which` of its lists (all of them for
+/// every bit set).
+fn emptied(mut t: Trace, which: u32) -> Trace {
+    let empty = |bit: u32| which & (1 << bit) != 0;
+    if empty(0) {
+        t.samples.clear();
+    }
+    if empty(1) {
+        t.snapshots.clear();
+    }
+    if empty(2) {
+        t.openings.clear();
+    }
+    if empty(3) {
+        t.minima.clear();
+    }
+    if empty(4) {
+        t.peaks.clear();
+    }
+    t
+}
+
+/// The same trace with a snapshot of no granule and one of a single granule.
+fn thin_snapshots(mut t: Trace) -> Trace {
+    t.snapshots[0].x.clear();
+    t.snapshots[0].v.clear();
+    t.snapshots[1].x.truncate(1);
+    t.snapshots[1].v.truncate(1);
     t
 }
 
@@ -138,7 +208,11 @@ fn cache_in(name: &str) -> (PathBuf, Cache) {
 #[test]
 fn a_trace_round_trips_bit_for_bit() {
     let (dir, cache) = cache_in("roundtrip");
-    for trace in [eventful_run(), awkward(eventful_run())] {
+    let run = eventful_run();
+    let mut traces = vec![run.clone(), awkward(run.clone())];
+    traces.extend([0b1_1111, 0b0_0001, 0b1_0110, 0b0_1000].map(|w| emptied(run.clone(), w)));
+    traces.push(thin_snapshots(emptied(run.clone(), 0b1_0100)));
+    for trace in traces {
         cache.save(&trace).unwrap();
         let back = match cache.lookup(&trace.spec) {
             Lookup::Hit(t) => t,
@@ -172,6 +246,57 @@ fn the_cache_file_says_where_it_came_from() {
     ] {
         assert!(text.contains(needle), "no {needle} in the file");
     }
+}
+
+/// `bytes` with every `from` replaced by `to` (of the same length), then sealed
+/// again the way the writer seals a file: the SHA-256 of the whole file with
+/// the checksum's 64 digits as zeros, written into every copy of them.
+fn edited_and_resealed(bytes: &[u8], from: &[u8], to: &[u8]) -> Vec<u8> {
+    use sha2::{Digest, Sha256};
+    assert_eq!(from.len(), to.len());
+    let find_all = |b: &[u8], needle: &[u8]| -> Vec<usize> {
+        let w = b.windows(needle.len()).enumerate();
+        w.filter(|(_, w)| *w == needle).map(|(i, _)| i).collect()
+    };
+    let mut out = bytes.to_vec();
+    let edits = find_all(&out, from);
+    assert!(!edits.is_empty(), "nothing to edit");
+    for at in edits {
+        out[at..at + to.len()].copy_from_slice(to);
+    }
+    let digits: Vec<usize> = find_all(&out, b"sha256:").iter().map(|i| i + 7).collect();
+    assert!(!digits.is_empty(), "no checksum in the file");
+    for &at in &digits {
+        out[at..at + 64].fill(b'0');
+    }
+    let digest: String = Sha256::digest(&out)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    for &at in &digits {
+        out[at..at + 64].copy_from_slice(digest.as_bytes());
+    }
+    out
+}
+
+#[test]
+fn an_intact_file_of_another_format_is_rejected() {
+    let (dir, cache) = cache_in("format");
+    let trace = eventful_run();
+    cache.save(&trace).unwrap();
+    let path = cache.path(&trace.spec);
+    let file = std::fs::read(&path).unwrap();
+    let tag = b"granchain-trace/4";
+    // Resealed unchanged, the file is read: the seal is the writer's.
+    std::fs::write(&path, edited_and_resealed(&file, tag, tag)).unwrap();
+    assert!(matches!(cache.lookup(&trace.spec), Lookup::Hit(_)));
+    // The previous format's tag, with a valid checksum: not read.
+    std::fs::write(&path, edited_and_resealed(&file, tag, b"granchain-trace/3")).unwrap();
+    match cache.lookup(&trace.spec) {
+        Lookup::Rejected { reason, .. } => assert!(reason.contains("format"), "{reason}"),
+        other => panic!("a file of format 3 gave {other:?}"),
+    }
+    let _ = std::fs::remove_dir_all(dir.parent().unwrap());
 }
 
 /// Save a run, then write each damaged version of its file in turn: every
