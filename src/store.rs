@@ -444,7 +444,10 @@ impl Cache {
 // numbers as integers), little-endian, laid out as eight byte planes (every
 // word's lowest byte, then every word's second byte, ...). Codec `delta` first
 // replaces each word by its wrapping difference from the one before (the first
-// from 0); `plain` keeps the words as they are. So every f64 keeps its bits and every integer
+// from 0); `residual` by its XOR with the word of what the sampling computes
+// the field from (`sample.energy` = kinetic + potential, `sample.back_energy` =
+// energy - pulse_energy, see [`PREDICTIONS`]), zero while that holds; `plain`
+// keeps the words as they are. So every f64 keeps its bits and every integer
 // its value, and the bytes that vary slowly along a field (signs, exponents,
 // the upper bits of a smooth series) sit next to each other, where zstd finds
 // them. One row per field and one buffer for all of them keep a small run's
@@ -459,7 +462,7 @@ impl Cache {
 
 /// Format tag of the cache files; a file with another tag is not read.
 /// (3: the velocity peaks, `peak.*`, added. 4: one row per field, byte
-/// planes, the `delta` codec.)
+/// planes, the `delta` and `residual` codecs.)
 const TRACE_FORMAT: &str = "granchain-trace/4";
 
 /// How a field's words are stored (see the format note above).
@@ -467,6 +470,7 @@ const TRACE_FORMAT: &str = "granchain-trace/4";
 enum Codec {
     Plain,
     Delta,
+    Residual,
 }
 
 impl Codec {
@@ -474,6 +478,7 @@ impl Codec {
         match self {
             Codec::Plain => "plain",
             Codec::Delta => "delta",
+            Codec::Residual => "residual",
         }
     }
 
@@ -481,19 +486,122 @@ impl Codec {
         match name {
             "plain" => Ok(Codec::Plain),
             "delta" => Ok(Codec::Delta),
+            "residual" => Ok(Codec::Residual),
             other => Err(format!("unknown codec {other}")),
         }
     }
 
-    /// The codec a field is written with: differences, which shrink every
-    /// field of a run (measured) except two whose successive values are
-    /// unrelated: the granule and velocity of contact openings, which follow
-    /// each other in time order from all over the chain.
+    /// The codec a field is written with: the residual of a field with a
+    /// [`Prediction`]; else differences, which shrink every field of a run
+    /// (measured) except two whose successive values are unrelated: the
+    /// granule and velocity of contact openings, which follow each other in
+    /// time order from all over the chain.
     fn for_field(field: &str) -> Codec {
         match field {
+            _ if PREDICTIONS.iter().any(|p| p.field == field) => Codec::Residual,
             "opening.granule" | "opening.v" => Codec::Plain,
             _ => Codec::Delta,
         }
+    }
+}
+
+/// A field the sampling computes from two others (`sim::observe`): stored as
+/// the XOR of its words with those of `op(from)` (codec `residual`), all
+/// zeros while the identity holds and exact whatever the values: an f64 sum
+/// or difference is rounded the same on every machine, so writer and reader
+/// predict the same words; a NaN prediction counts as 0, since the bits of a
+/// NaN result may differ between machines.
+struct Prediction {
+    field: &'static str,
+    from: [&'static str; 2],
+    op: fn(f64, f64) -> f64,
+}
+
+/// The predicted fields, in the order they are resolved: each is predicted
+/// only from fields already known.
+const PREDICTIONS: [Prediction; 2] = [
+    Prediction {
+        field: "sample.energy",
+        from: ["sample.kinetic", "sample.potential"],
+        op: |kinetic, potential| kinetic + potential,
+    },
+    Prediction {
+        field: "sample.back_energy",
+        from: ["sample.energy", "sample.pulse_energy"],
+        op: |energy, pulse_energy| energy - pulse_energy,
+    },
+];
+
+/// `words` XOR the words `p` predicts for its field from the fields `known`
+/// gives (by name): values to residuals and back (see [`Prediction`]).
+fn xor_prediction<'a>(
+    words: &[u64],
+    p: &Prediction,
+    known: impl Fn(&str) -> Option<&'a [u64]>,
+) -> Result<Vec<u64>, String> {
+    let input = |name: &str| match known(name) {
+        Some(w) if w.len() == words.len() => Ok(w),
+        Some(_) => Err(format!("field {} and {name} differ in length", p.field)),
+        None => Err(format!(
+            "field {} is predicted from {name}, not known",
+            p.field
+        )),
+    };
+    let (a, b) = (input(p.from[0])?, input(p.from[1])?);
+    let guess = |a: u64, b: u64| {
+        let v = (p.op)(f64::from_bits(a), f64::from_bits(b));
+        if v.is_nan() {
+            0
+        } else {
+            v.to_bits()
+        }
+    };
+    let rows = words.iter().zip(a).zip(b);
+    Ok(rows.map(|((&w, &a), &b)| w ^ guess(a, b)).collect())
+}
+
+/// Replace the values of every predicted field among `fields` by their
+/// residuals, each predicted from the values of the others.
+fn to_residuals(fields: &mut [(&'static str, Vec<u64>)]) -> Result<(), String> {
+    let value = |name: &str| {
+        let f = fields.iter().find(|(n, _)| *n == name);
+        f.map(|(_, w)| w.as_slice())
+    };
+    let mut residuals = Vec::new();
+    for p in &PREDICTIONS {
+        if let Some(i) = fields.iter().position(|(n, _)| *n == p.field) {
+            residuals.push((i, xor_prediction(&fields[i].1, p, value)?));
+        }
+    }
+    for (i, r) in residuals {
+        fields[i].1 = r;
+    }
+    Ok(())
+}
+
+/// Turn the residuals among decoded `fields` (name, codec, words) back into
+/// values, in the order of [`PREDICTIONS`]; a residual left over has no
+/// prediction, an error.
+fn resolve_residuals(fields: &mut [(String, Codec, Vec<u64>)]) -> Result<(), String> {
+    for p in &PREDICTIONS {
+        let is_residual =
+            |(n, c, _): &(String, Codec, Vec<u64>)| n == p.field && *c == Codec::Residual;
+        let Some(i) = fields.iter().position(is_residual) else {
+            continue;
+        };
+        let known = |name: &str| {
+            let f = fields
+                .iter()
+                .find(|(n, c, _)| n == name && *c != Codec::Residual);
+            f.map(|(_, _, w)| w.as_slice())
+        };
+        let values = xor_prediction(&fields[i].2, p, known)?;
+        fields[i].1 = Codec::Plain;
+        fields[i].2 = values;
+    }
+    match fields.iter().find(|(_, c, _)| *c == Codec::Residual) {
+        Some((name, ..)) => Err(format!("field {name} is a residual of no prediction")),
+        None => Ok(()),
     }
 }
 
@@ -548,7 +656,7 @@ fn trace_fields(t: &Trace) -> Vec<(&'static str, Vec<u64>)> {
 fn encode_words(words: &[u64], codec: Codec) -> Vec<u8> {
     let diffs;
     let words = match codec {
-        Codec::Plain => words,
+        Codec::Plain | Codec::Residual => words,
         Codec::Delta => {
             let before = std::iter::once(0).chain(words.iter().copied());
             diffs = words
@@ -683,7 +791,8 @@ fn cache_provenance(source_hash: &str) -> String {
 /// Each field's words are dropped once encoded, so that the trace, its
 /// encoded copy and one field at a time are all the memory it takes.
 fn fields_frame(trace: &Trace) -> Result<DataFrame, String> {
-    let fields = trace_fields(trace);
+    let mut fields = trace_fields(trace);
+    to_residuals(&mut fields)?;
     let (mut names, mut codecs) = (Vec::new(), Vec::new());
     let mut data = BinaryChunkedBuilder::new("data".into(), fields.len());
     for (name, words) in fields {
@@ -766,12 +875,15 @@ fn fields_from(df: &DataFrame) -> Result<Vec<(String, Vec<u64>)>, String> {
             codec.unwrap_or(""),
             bytes.unwrap_or(&[]),
         );
-        let words = Codec::parse(codec)
-            .and_then(|c| decode_words(bytes, c))
-            .map_err(|e| format!("field {name}: {e}"))?;
-        Ok((name.to_string(), words))
+        let codec = Codec::parse(codec).map_err(|e| format!("field {name}: {e}"))?;
+        let words = decode_words(bytes, codec).map_err(|e| format!("field {name}: {e}"))?;
+        Ok((name.to_string(), codec, words))
     })
-    .collect()
+    .collect::<Result<Vec<_>, String>>()
+    .and_then(|mut fields| {
+        resolve_residuals(&mut fields)?;
+        Ok(fields.into_iter().map(|(n, _, w)| (n, w)).collect())
+    })
 }
 
 /// Read a cache file back; any mismatch (truncation, a flipped bit, another

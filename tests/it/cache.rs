@@ -232,6 +232,23 @@ fn a_trace_round_trips_bit_for_bit() {
 }
 
 #[test]
+fn the_predicted_energies_are_what_the_sampling_computes() {
+    // The cache stores sample.energy and sample.back_energy as their XOR
+    // with kinetic + potential and energy - pulse_energy: exact whatever the
+    // values (the awkward round trip above), and nearly free only while the
+    // sampling computes them so. If this fails, update the store's
+    // predictions, or the cache grows by about an eighth.
+    let t = eventful_run();
+    for s in &t.samples {
+        assert_eq!(s.energy.to_bits(), (s.kinetic + s.potential).to_bits());
+        assert_eq!(
+            s.back_energy.to_bits(),
+            (s.energy - s.pulse_energy).to_bits()
+        );
+    }
+}
+
+#[test]
 fn the_cache_file_says_where_it_came_from() {
     let t = eventful_run();
     let bytes = store::encode_trace(&t, "source-hash-of-the-test").unwrap();
