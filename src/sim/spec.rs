@@ -58,9 +58,10 @@ pub struct RunSpec {
     pub record_events: bool,
     /// With `record_events`, keep at most this many openings of each contact,
     /// its first ones (`None`: every opening, reopenings included). Behind a
-    /// frictionless sphere pulse contacts rattle open and shut for the rest of
-    /// the run, millions of openings that a reading of the first opening and
-    /// of whether a contact reopened never uses.
+    /// frictionless sphere pulse the granules come to rest with overlaps at
+    /// the level of rounding, and the test fires on those contacts for the
+    /// rest of the run: millions of openings that a reading of the first
+    /// opening and of whether a contact reopened never uses.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub openings_per_contact: Option<u32>,
     /// With `record_events`, also track each granule's first velocity minimum
