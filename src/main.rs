@@ -727,7 +727,12 @@ fn dir_size(dir: &Path) -> (u64, usize) {
 }
 
 fn run_label(r: &pipeline::RunRecord) -> String {
-    format!("n={} gamma={} dt={} t_end={}", r.n, r.gamma, r.dt, r.t_end)
+    label_of(r.n, r.gamma, r.dt, r.t_end)
+}
+
+/// How the bench lines name a run.
+fn label_of(n: f64, gamma: f64, dt: f64, t_end: f64) -> String {
+    format!("n={n} gamma={gamma} dt={dt} t_end={t_end}")
 }
 
 /// Each simulated run's wall time per particle-step against the bare kernel's
@@ -805,10 +810,7 @@ fn print_recording_overhead(specs: &[granchain::sim::RunSpec]) -> Result<()> {
         bare.sample_interval = bare.t_end;
         let ((with, steps), (without, _)) = (timed(spec)?, timed(&bare)?);
         let ratio = with / without;
-        let label = format!(
-            "n={} gamma={} dt={} t_end={}",
-            spec.n, spec.gamma, spec.dt, spec.t_end
-        );
+        let label = label_of(spec.n, spec.gamma, spec.dt, spec.t_end);
         println!(
             "recording overhead: ratio={ratio:.3} {label} ({with:.2} s as the stages run it, {without:.2} s bare; {:.3} ns per particle-step bare)",
             without * 1e9 / steps as f64

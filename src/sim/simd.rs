@@ -202,23 +202,26 @@ unsafe fn blocks<L: Law, G: Granules, const EVENTS: bool, const TRACK: bool>(
     ev: &mut StepEvents,
     end: usize,
 ) {
-    // Plain squares behind the last SQUARE_FRONT granules, masked ones after;
-    // blocks in pairs, the first taking `vsqrtpd`, the second the software
-    // root (`three_halves`).
+    // Plain squares behind the last SQUARE_FRONT granules, masked ones after.
     let plain = |k: usize| behind_front(k, end) && k + SQUARE_FRONT <= end;
-    while plain(st.k) {
-        block::<L, G, EVENTS, TRACK, false, false>(run, st, ev);
-        if !plain(st.k) {
+    pairs::<L, G, EVENTS, TRACK, false>((run, st, ev), plain);
+    pairs::<L, G, EVENTS, TRACK, true>((run, st, ev), |k| behind_front(k, end));
+}
+
+/// Blocks while `more(k)` holds for the next block's start, in pairs: the
+/// first of each takes `vsqrtpd`, the second the software root
+/// (`three_halves`).
+#[inline(always)]
+unsafe fn pairs<L: Law, G: Granules, const EVENTS: bool, const TRACK: bool, const MASKED: bool>(
+    (run, st, ev): (&Run, &mut Lanes, &mut StepEvents),
+    more: impl Fn(usize) -> bool,
+) {
+    while more(st.k) {
+        block::<L, G, EVENTS, TRACK, MASKED, false>(run, st, ev);
+        if !more(st.k) {
             break;
         }
-        block::<L, G, EVENTS, TRACK, false, true>(run, st, ev);
-    }
-    while behind_front(st.k, end) {
-        block::<L, G, EVENTS, TRACK, true, false>(run, st, ev);
-        if !behind_front(st.k, end) {
-            break;
-        }
-        block::<L, G, EVENTS, TRACK, true, true>(run, st, ev);
+        block::<L, G, EVENTS, TRACK, MASKED, true>(run, st, ev);
     }
 }
 
