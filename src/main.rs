@@ -780,17 +780,24 @@ fn print_kernel_ratios(cold: &pipeline::RunSummary) {
 }
 
 /// Runs above this many particle-steps get their recording overhead
-/// measured (the paper stages' four longest runs, which decide the makespan).
-const OVERHEAD_MIN_PARTICLE_STEPS: f64 = 2e9;
+/// measured: every paper run that takes more than a few hundredths of a
+/// second, about 99.9 % of the paper stages' particle-steps.
+const OVERHEAD_MIN_PARTICLE_STEPS: f64 = 1e8;
+/// How many times each run is timed, as run and bare (the best counts).
+const OVERHEAD_REPEATS: usize = 2;
+/// Runs above this many are listed one by one (the four longest, which decide
+/// the makespan); the rest enter the worst ratio and the total.
+const OVERHEAD_LIST_PARTICLE_STEPS: f64 = 2e9;
 
-/// What recording costs on the runs that decide the schedule: each run above
-/// [`OVERHEAD_MIN_PARTICLE_STEPS`] timed alone on one thread as the stages
-/// run it, and again integrated bare (no events, no snapshots, one sample at
-/// the end), so that both see the same chain states. Unlike the ratio to the
-/// bare kernel's standard problem, this separates the recording from the cost
-/// of the state itself: behind a sphere pulse with friction every contact
-/// stays closed and every block takes its square roots, which the struck
-/// standard problem, mostly at rest, does not.
+/// What recording costs: each run above [`OVERHEAD_MIN_PARTICLE_STEPS`]
+/// timed alone on one thread as the stages run it, and integrated bare
+/// (no events, no snapshots, one sample at the end), so that both see the
+/// same chain states. Unlike the ratio to the bare kernel's standard problem,
+/// this separates the recording from the cost of the state itself: behind a
+/// sphere pulse with friction every contact stays closed and every block
+/// takes its square roots, which the struck standard problem, mostly at rest,
+/// does not. The total (all such runs as run, against all of them bare) is
+/// what the schedule pays.
 fn print_recording_overhead(specs: &[granchain::sim::RunSpec]) -> Result<()> {
     let timed = |s: &granchain::sim::RunSpec| -> Result<(f64, u64)> {
         let t = std::time::Instant::now();
@@ -798,8 +805,10 @@ fn print_recording_overhead(specs: &[granchain::sim::RunSpec]) -> Result<()> {
         Ok((t.elapsed().as_secs_f64(), trace.stats.particle_steps))
     };
     let mut worst: Option<(f64, String)> = None;
+    let (mut all_with, mut all_without, mut count) = (0.0, 0.0, 0);
     for spec in specs {
-        if granchain::cost::particle_steps(spec) < OVERHEAD_MIN_PARTICLE_STEPS {
+        let cost = granchain::cost::particle_steps(spec);
+        if cost < OVERHEAD_MIN_PARTICLE_STEPS {
             continue;
         }
         let mut bare = spec.clone();
@@ -808,19 +817,37 @@ fn print_recording_overhead(specs: &[granchain::sim::RunSpec]) -> Result<()> {
         bare.record_peaks = false;
         bare.snapshot_times.clear();
         bare.sample_interval = bare.t_end;
-        let ((with, steps), (without, _)) = (timed(spec)?, timed(&bare)?);
+        // Interleaved, the best of OVERHEAD_REPEATS each: on a shared machine
+        // the minimum is the run's own cost.
+        let (mut with, mut without, mut steps) = (f64::INFINITY, f64::INFINITY, 0);
+        for _ in 0..OVERHEAD_REPEATS {
+            let (w, n) = timed(spec)?;
+            (with, steps) = (with.min(w), n);
+            without = without.min(timed(&bare)?.0);
+        }
+        (all_with, all_without, count) = (all_with + with, all_without + without, count + 1);
         let ratio = with / without;
         let label = label_of(spec.n, spec.gamma, spec.dt, spec.t_end);
-        println!(
-            "recording overhead: ratio={ratio:.3} {label} ({with:.2} s as the stages run it, {without:.2} s bare; {:.3} ns per particle-step bare)",
-            without * 1e9 / steps as f64
-        );
+        if cost >= OVERHEAD_LIST_PARTICLE_STEPS {
+            println!(
+                "recording overhead: ratio={ratio:.3} {label} ({with:.2} s as the stages run it, {without:.2} s bare; {:.3} ns per particle-step bare)",
+                without * 1e9 / steps as f64
+            );
+        }
         if worst.as_ref().is_none_or(|w| ratio > w.0) {
             worst = Some((ratio, label));
         }
     }
     match worst {
-        Some((ratio, label)) => println!("worst recording overhead: ratio={ratio:.3} {label}"),
+        Some((ratio, label)) => {
+            println!(
+                "worst recording overhead: ratio={ratio:.3} {label} (of {count} runs above {OVERHEAD_MIN_PARTICLE_STEPS:e} particle-steps)"
+            );
+            println!(
+                "total recording overhead: ratio={:.3} ({all_with:.2} s as run, {all_without:.2} s bare, {count} runs)",
+                all_with / all_without
+            );
+        }
         None => println!(
             "worst recording overhead: no run above {OVERHEAD_MIN_PARTICLE_STEPS:e} particle-steps"
         ),

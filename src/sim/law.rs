@@ -48,9 +48,9 @@ pub trait Law: Copy + Send + Sync {
 }
 
 /// 2^-510: from here on an energy `d^2 / 2` is normal.
-const ENERGY_MIN_2: f64 = f64::from_bits(513 << 52);
+pub(super) const ENERGY_MIN_2: f64 = f64::from_bits(513 << 52);
 /// 2^-400: from here on an energy `0.4 d^(5/2)` is normal (above 2^-1002).
-const ENERGY_MIN_5_2: f64 = f64::from_bits(623 << 52);
+pub(super) const ENERGY_MIN_5_2: f64 = f64::from_bits(623 << 52);
 
 /// Hertz with n = 2 (cylinders): `g = max(d, 0)`.
 #[derive(Clone, Copy, Debug)]

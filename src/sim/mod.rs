@@ -309,11 +309,30 @@ fn open_margin<G: Granules>(spec: &RunSpec, chain: &G) -> OpenMargin {
     OpenMargin::new(spec.t_end, spec.initial_energy(), min_mass)
 }
 
-/// The largest `|x|`, by the bits of `|x|`, whose order is that of the
-/// magnitudes (a NaN counts as above every number).
+/// The largest `|x|` (NaN if there is a NaN: the filter's premise then fails),
+/// found lane-wise, since a maximum is exact in any order.
 fn max_abs(x: &[f64]) -> f64 {
-    let bits = x.iter().map(|v| v.to_bits() & !(1u64 << 63)).max();
-    f64::from_bits(bits.unwrap_or(0))
+    const L: usize = 8;
+    let (mut lanes, mut nan) = ([0.0f64; L], false);
+    let chunks = x.chunks_exact(L);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (m, &v) in lanes.iter_mut().zip(c) {
+            let a = v.abs();
+            *m = if a > *m { a } else { *m };
+            nan |= v.is_nan();
+        }
+    }
+    nan |= rest.iter().any(|v| v.is_nan());
+    let top = lanes
+        .iter()
+        .chain(rest)
+        .fold(0.0, |m: f64, &v| m.max(v.abs()));
+    if nan {
+        f64::NAN
+    } else {
+        top
+    }
 }
 
 /// Steps `steps` (indices `n`, each from `t_n` to `t_{n+1}`), growing the

@@ -139,16 +139,31 @@ impl Parts<'_> {
 }
 
 /// The first largest value of `v` and its index (0 and -inf if none is
-/// above -inf).
-fn first_max(v: &[f64]) -> (usize, f64) {
-    let (mut k_max, mut v_max) = (0, f64::NEG_INFINITY);
-    for (k, &vk) in v.iter().enumerate() {
-        if vk > v_max {
-            v_max = vk;
-            k_max = k;
+/// above -inf). The largest value is found lane-wise (a maximum is exact in
+/// any order; NaN never wins), then its first occurrence: the same result as
+/// one scan that keeps the first value above all before it.
+pub(super) fn first_max(v: &[f64]) -> (usize, f64) {
+    const L: usize = 8;
+    let mut lanes = [f64::NEG_INFINITY; L];
+    let chunks = v.chunks_exact(L);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (m, &x) in lanes.iter_mut().zip(c) {
+            *m = if x > *m { x } else { *m };
         }
     }
-    (k_max, v_max)
+    let top = lanes
+        .iter()
+        .chain(rest)
+        .fold(f64::NEG_INFINITY, |m, &x| if x > m { x } else { m });
+    if top == f64::NEG_INFINITY {
+        return (0, top);
+    }
+    // `==` takes either zero for the other, as the scan's `>` does.
+    match v.iter().position(|&x| x == top) {
+        Some(k) => (k, v[k]),
+        None => (0, f64::NEG_INFINITY),
+    }
 }
 
 impl Totals {

@@ -40,7 +40,7 @@
 
 use super::events::{opening, Crossing, Own, StepEvents};
 use super::ftz::{self, add, mul};
-use super::law::Law;
+use super::law::{Law, LawKind};
 use super::makeup::ChainArrays;
 use super::observe::{Parts, Totals};
 
@@ -517,7 +517,7 @@ pub fn scalar_tail<L: Law, G: Granules, const EVENTS: bool>(
 }
 
 /// 2^-510: from here on a kinetic energy `v^2 / 2` is normal.
-const KINETIC_MIN: f64 = f64::from_bits(513 << 52);
+pub(super) const KINETIC_MIN: f64 = f64::from_bits(513 << 52);
 
 /// The chain synchronised at an observation time `t_n`, per granule (0 beyond
 /// the window).
@@ -530,7 +530,7 @@ pub struct Synced {
     pub kinetic: Vec<f64>,
     /// `w^2` (with a heterogeneous chain's weights `m_k (1 - q_k^2)/2`), for
     /// the friction work.
-    w2: Vec<f64>,
+    pub(super) w2: Vec<f64>,
 }
 
 impl Synced {
@@ -560,6 +560,12 @@ pub fn synchronise<L: Law, G: Granules>(
 ) -> (f64, Totals) {
     #[cfg(target_arch = "x86_64")]
     if super::step::has_avx512() {
+        if L::KIND != LawKind::Other && chain.params().is_none() {
+            // SAFETY: the CPU has the features.
+            let carry = unsafe { super::simd::synchronise_uniform(law, c, (x, u), end, out) };
+            synchronise_front((law, chain), c, (x, u), (end, carry), out);
+            return sums(&chain, out, end);
+        }
         // SAFETY: the CPU has the features; the code is the same, only the
         // compiler's choice of vector instructions differs (never fused).
         unsafe { synchronise_avx512((law, chain), c, (x, u), end, out) };
@@ -585,7 +591,7 @@ unsafe fn synchronise_avx512<L: Law, G: Granules>(
 /// The per-granule part of [`synchronise`]: blocks behind the front, then the
 /// front in flush-to-zero arithmetic.
 #[inline(always)]
-fn synchronise_granules<L: Law, G: Granules>(
+pub(super) fn synchronise_granules<L: Law, G: Granules>(
     lc: (L, G),
     c: &Coeffs,
     (x, u): (&[f64], &[f64]),
@@ -601,6 +607,20 @@ fn synchronise_granules<L: Law, G: Granules>(
         };
         k += B;
     }
+    synchronise_front(lc, c, (x, u), (end, Carry { k, g_prev }), out);
+}
+
+/// The granules from `carry.k` to `end`, after the blocks: granule by
+/// granule, the front in flush-to-zero arithmetic.
+#[inline(always)]
+fn synchronise_front<L: Law, G: Granules>(
+    lc: (L, G),
+    c: &Coeffs,
+    (x, u): (&[f64], &[f64]),
+    (end, carry): (usize, Carry),
+    out: &mut Synced,
+) {
+    let Carry { mut k, mut g_prev } = carry;
     while k <= end {
         g_prev = if at_front(k, end) {
             synchronise_granule::<Ftz, L, G>(lc, c, (x, u), (k, g_prev), out)

@@ -19,10 +19,10 @@ use super::events::{
     opening, peak, vertex, Crossing, Dip, OpeningLog, Own, Recorder, StepEvents, Tracker,
 };
 use super::ftz::SQUARE_NORMAL;
-use super::law::{Law, LawKind};
+use super::law::{Law, LawKind, ENERGY_MIN_2, ENERGY_MIN_5_2};
 use super::scheme::{
-    behind_front, scalar_tail, Carry, Granules, HeteroArrays, StepContext, Window, B, SQUARE_FRONT,
-    WEIGHTED_SQUARE_MIN,
+    behind_front, scalar_tail, Carry, Coeffs, Granules, HeteroArrays, StepContext, Synced, Window,
+    B, KINETIC_MIN, SQUARE_FRONT, WEIGHTED_SQUARE_MIN,
 };
 use super::sqrt;
 
@@ -50,9 +50,9 @@ unsafe fn force<L: Law, const SOFT: bool, const CLOSED: bool>(d: __m512d) -> (__
 /// The n = 5/2 force `d sqrt(d)` for `d > 0`, 0 elsewhere (`law::HertzThreeHalves`),
 /// with the bits of `f64::sqrt` either way:
 ///
-/// - with `SOFT`, a block whose every overlap lies in the range of `sim::sqrt`
-///   (closed contacts, behind the front) takes that module's correctly rounded
-///   root, which runs on the multiply-add ports;
+/// - with `SOFT`, a block whose every closed contact's overlap lies in the
+///   range of `sim::sqrt` (behind the front) takes that module's correctly
+///   rounded root, which runs on the multiply-add ports;
 /// - any other block takes `vsqrtpd`, which runs on the divider, or nothing at
 ///   all when every contact is open.
 ///
@@ -70,8 +70,21 @@ unsafe fn three_halves<const SOFT: bool>(d: __m512d) -> (__m512d, __mmask8) {
     if closed == 0 {
         return (zero, 0);
     }
-    if SOFT && sqrt::in_range(d) == 0xff {
-        return (_mm512_mul_pd(d, sqrt::sqrt_in_range(d)), closed);
+    if SOFT {
+        let fits = sqrt::in_range(d);
+        if fits == 0xff {
+            return (_mm512_mul_pd(d, sqrt::sqrt_in_range(d)), closed);
+        }
+        // Some contacts open (a frictionless wake, the pulse's edges): the
+        // open lanes take the root of 1 instead and a force of +0, the bits
+        // `vsqrtpd` gives them.
+        if fits | !closed == 0xff {
+            let x = _mm512_mask_blend_pd(closed, _mm512_set1_pd(1.0), d);
+            return (
+                _mm512_maskz_mul_pd(closed, d, sqrt::sqrt_in_range(x)),
+                closed,
+            );
+        }
     }
     (_mm512_mul_pd(dm, _mm512_sqrt_pd(dm)), closed)
 }
@@ -513,4 +526,91 @@ unsafe fn push_extrema<T>(
         let q = Own::of(p, &ctx.coeffs, b.k + j).q;
         out.push(locate(b.k + j, dip, q, ctx));
     });
+}
+
+/// `scheme::synchronise_block` for the uniform chain, block after block
+/// behind the front, eight granules a register: the same operations in the
+/// same order (the force as the step forms it, [`force`]), so the same bits.
+/// Returns where the blocks stopped, for `scheme`'s granule-by-granule front.
+/// Caller guarantees AVX-512F/DQ support and a law with a vector form.
+#[target_feature(enable = "avx512f,avx512dq")]
+pub unsafe fn synchronise_uniform<L: Law>(
+    _law: L,
+    c: &Coeffs,
+    (x, u): (&[f64], &[f64]),
+    end: usize,
+    out: &mut Synced,
+) -> Carry {
+    assert!(
+        end < x.len() && x.len() == u.len() && out.v.len() >= x.len(),
+        "synchronise: a window beyond the chain"
+    );
+    let (vq, vhh) = (_mm512_set1_pd(c.q), _mm512_set1_pd(c.half_h));
+    let (v, contact) = (out.v.as_mut_ptr(), out.contact.as_mut_ptr());
+    let (kinetic, w2) = (out.kinetic.as_mut_ptr(), out.w2.as_mut_ptr());
+    let mut g_prev = _mm512_setzero_pd();
+    let mut k = 0;
+    // SAFETY: behind_front(k, end) gives k + B < end < len: granules
+    // k..=k+B are inside x, u and out's arrays (checked above).
+    while behind_front(k, end) {
+        let d = _mm512_sub_pd(
+            _mm512_loadu_pd(x.as_ptr().add(k)),
+            _mm512_loadu_pd(x.as_ptr().add(k + 1)),
+        );
+        let (g, _) = force::<L, false, false>(d);
+        let gp = _mm512_castsi512_pd(_mm512_alignr_epi64::<7>(
+            _mm512_castpd_si512(g),
+            _mm512_castpd_si512(g_prev),
+        ));
+        let w = _mm512_add_pd(
+            _mm512_loadu_pd(u.as_ptr().add(k)),
+            _mm512_mul_pd(vhh, _mm512_sub_pd(gp, g)),
+        );
+        let vk = _mm512_mul_pd(vq, w);
+        let vm = above(vk, KINETIC_MIN);
+        _mm512_storeu_pd(contact.add(k), energy::<L>(d));
+        _mm512_storeu_pd(v.add(k), vk);
+        _mm512_storeu_pd(
+            kinetic.add(k),
+            _mm512_mul_pd(_mm512_mul_pd(_mm512_set1_pd(0.5), vm), vm),
+        );
+        _mm512_storeu_pd(w2.add(k), square(w));
+        g_prev = g;
+        k += B;
+    }
+    Carry {
+        k,
+        g_prev: lanes(g_prev)[B - 1],
+    }
+}
+
+/// `ftz::above` on eight lanes: `v`, or +0 where `|v| < min` (NaN kept).
+#[inline(always)]
+unsafe fn above(v: __m512d, min: f64) -> __m512d {
+    let keep = _mm512_cmp_pd_mask::<_CMP_NLT_UQ>(_mm512_abs_pd(v), _mm512_set1_pd(min));
+    _mm512_maskz_mov_pd(keep, v)
+}
+
+/// The law's `energy_block` on eight lanes: `d^2 / 2` (n = 2, harmonic) or
+/// `0.4 d^2 sqrt(d)` (n = 5/2) of the overlap, +0 for an open contact and
+/// below the law's threshold.
+#[inline(always)]
+unsafe fn energy<L: Law>(d: __m512d) -> __m512d {
+    // For the one-sided laws `max(d, 0)` is below the threshold exactly
+    // where `d` is (or NaN), so one ordered comparison keeps the lanes.
+    let from = |min: f64| {
+        let keep = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(d, _mm512_set1_pd(min));
+        _mm512_maskz_mov_pd(keep, d)
+    };
+    let half_square = |d| _mm512_mul_pd(_mm512_mul_pd(_mm512_set1_pd(0.5), d), d);
+    match L::KIND {
+        LawKind::Linear => half_square(from(ENERGY_MIN_2)),
+        LawKind::Harmonic => half_square(above(d, ENERGY_MIN_2)),
+        LawKind::ThreeHalves => {
+            let d = from(ENERGY_MIN_5_2);
+            let dd = _mm512_mul_pd(_mm512_mul_pd(_mm512_set1_pd(0.4), d), d);
+            _mm512_mul_pd(dd, _mm512_sqrt_pd(d))
+        }
+        LawKind::Other => unreachable!("no vector kernel for this law"),
+    }
 }

@@ -462,10 +462,11 @@ fn a_two_granule_collision_matches_the_binary_collision_closed_form() {
 }
 
 // ---------------------------------------------------------------------------
-// The AVX-512 kernel's square root (`sim::sqrt`) and n = 5/2 force against
-// `f64::sqrt` and the portable law, bit for bit.
+// The AVX-512 code's own forms against the portable ones, bit for bit: the
+// square root (`sim::sqrt`) against `f64::sqrt`, the n = 5/2 force against the
+// law, the uniform chain's synchronisation against the generic one.
 #[cfg(target_arch = "x86_64")]
-mod fast_sqrt {
+mod vector_forms {
     use super::*;
 
     /// SplitMix64: a fixed stream of random bits, so that every run tests the same
@@ -744,8 +745,19 @@ mod fast_sqrt {
         blocks.extend((0..20_000).map(|_| std::array::from_fn(|_| 1.5 * rng.unit())));
         blocks.extend((0..2047).map(|e| std::array::from_fn(|_| rng.with_exponent(e))));
         blocks.push([-0.5; 8]);
+        // Closed contacts in the range beside open ones (a frictionless wake):
+        // the software root with the open lanes masked.
+        let mixed_at = blocks.len();
+        blocks.extend((0..20_000).map(|_| {
+            std::array::from_fn(|_| match rng.next() % 3 {
+                0 => 1.5 * rng.unit(),
+                1 => -1.5 * rng.unit(),
+                _ => [0.0, -0.0, f64::NAN, -f64::NAN][(rng.next() % 4) as usize],
+            })
+        }));
         let mut fast = 0;
-        for d in &blocks {
+        let mut mixed = 0;
+        for (i, d) in blocks.iter().enumerate() {
             // Both kinds of block of the kernel: `vsqrtpd` and the software root.
             // SAFETY: the CPU has AVX-512 (checked above).
             let got = unsafe {
@@ -765,8 +777,88 @@ mod fast_sqrt {
                 }
             }
             fast += d.iter().all(|x| (MIN..=MAX).contains(x)) as usize;
+            let closed = d.iter().filter(|&&x| x > 0.0).count();
+            // Open: not closed (NaN included).
+            let open = d.len() - closed;
+            mixed += (i >= mixed_at && closed > 0 && open > 0) as usize;
         }
         assert!(fast > 20_000, "only {fast} blocks took the fast path");
+        assert!(
+            mixed > 19_000,
+            "only {mixed} blocks mixed closed and open contacts"
+        );
+    }
+
+    /// The vector synchronisation of the uniform chain (`simd::synchronise_uniform`,
+    /// which `synchronise` takes on this CPU) against the generic one, array by
+    /// array and bit for bit, for each law with a vector form. Every other
+    /// position is 0, so the overlaps take the drawn values and their
+    /// negatives exactly: all exponents (the energies' thresholds among them),
+    /// zeros of both signs, infinities and NaN; the velocities likewise reach
+    /// the kinetic energy's and `w^2`'s thresholds.
+    #[test]
+    fn the_vector_synchronisation_matches_the_generic_one() {
+        if !vector_kernel_available("the_vector_synchronisation_matches_the_generic_one") {
+            return;
+        }
+        let mut rng = Bits(0x5e7c);
+        let special = [0.0, -0.0, f64::INFINITY, f64::NAN, 1.0];
+        let draw = |rng: &mut Bits| -> f64 {
+            let (kind, pick) = (rng.next() % 8, rng.next());
+            let sign = if pick & 1 == 0 { 1.0 } else { -1.0 };
+            match kind {
+                0 => special[(pick >> 1) as usize % special.len()],
+                1..=3 => sign * rng.with_exponent(400 + pick % 250),
+                _ => sign * rng.unit(),
+            }
+        };
+        let len = 1003;
+        for case in 0..60 {
+            let x: Vec<f64> = (0..len)
+                .map(|k| if k % 2 == 0 { draw(&mut rng) } else { 0.0 })
+                .collect();
+            let u: Vec<f64> = (0..len).map(|_| draw(&mut rng)).collect();
+            let end = len - 1 - case % 9;
+            let c = Coeffs::new(0.01, if case % 2 == 0 { 0.0 } else { 0.05 });
+            let both = |lc: &dyn Fn(&mut Synced, bool)| {
+                let (mut fast, mut generic) = (Synced::zeros(len), Synced::zeros(len));
+                lc(&mut fast, true);
+                lc(&mut generic, false);
+                for (name, a, b) in [
+                    ("v", &fast.v, &generic.v),
+                    ("contact", &fast.contact, &generic.contact),
+                    ("kinetic", &fast.kinetic, &generic.kinetic),
+                    ("w2", &fast.w2, &generic.w2),
+                ] {
+                    for k in 0..=end {
+                        assert_eq!(
+                            a[k].to_bits(),
+                            b[k].to_bits(),
+                            "case {case}: {name}[{k}] = {:e}, the generic synchronisation gives {:e}",
+                            a[k],
+                            b[k]
+                        );
+                    }
+                }
+            };
+            fn run<L: Law>(
+                law: L,
+                c: &Coeffs,
+                xu: (&[f64], &[f64]),
+                end: usize,
+                out: &mut Synced,
+                fast: bool,
+            ) {
+                if fast {
+                    synchronise((law, Uniform), c, xu, end, out);
+                } else {
+                    super::super::scheme::synchronise_granules((law, Uniform), c, xu, end, out);
+                }
+            }
+            both(&|out, fast| run(HertzLinear, &c, (&x, &u), end, out, fast));
+            both(&|out, fast| run(HertzThreeHalves, &c, (&x, &u), end, out, fast));
+            both(&|out, fast| run(Harmonic, &c, (&x, &u), end, out, fast));
+        }
     }
 }
 
@@ -861,5 +953,80 @@ fn the_fused_totals_equal_one_pass_per_sum() {
                 bits(extra[r.clone()].iter().fold(0.0, |a, b| a + b))
             );
         }
+    }
+}
+
+/// Reference values, one plain scan each, for the lane-wise maxima.
+fn scan_first_max(v: &[f64]) -> (usize, f64) {
+    let (mut k_max, mut v_max) = (0, f64::NEG_INFINITY);
+    for (k, &vk) in v.iter().enumerate() {
+        if vk > v_max {
+            (k_max, v_max) = (k, vk);
+        }
+    }
+    (k_max, v_max)
+}
+
+/// Lists with ties, zeros of both signs, infinities and NaN at every length
+/// up to three blocks, and a few long ones.
+fn maxima_cases() -> Vec<Vec<f64>> {
+    let pool = [
+        0.0,
+        -0.0,
+        1.0,
+        -1.0,
+        2.5,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NAN,
+        1e-300,
+    ];
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut pick = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    let mut cases = vec![Vec::new()];
+    for len in (1..=24).chain([100, 1000, 4097]) {
+        for _ in 0..200 {
+            let narrow = pick() % 4;
+            cases.push(
+                (0..len)
+                    .map(|_| pool[(pick() % (3 + 2 * narrow + 1).min(pool.len() as u64)) as usize])
+                    .collect(),
+            );
+        }
+    }
+    cases
+}
+
+/// `observe::first_max` (lane-wise maximum, then its first occurrence)
+/// against one scan that keeps the first value above all before it: the same
+/// index and the same bits, `-0.0` or `0.0` as the scan found it.
+#[test]
+fn the_first_maximum_is_the_scans() {
+    for v in maxima_cases() {
+        let (k, m) = super::observe::first_max(&v);
+        let (k0, m0) = scan_first_max(&v);
+        assert_eq!((k, m.to_bits()), (k0, m0.to_bits()), "first_max of {v:?}");
+    }
+}
+
+/// The driver's `max_abs` against a plain fold of `|x|`, NaN for any NaN.
+#[test]
+fn the_largest_magnitude_is_the_folds() {
+    for v in maxima_cases() {
+        let want = if v.iter().any(|x| x.is_nan()) {
+            f64::NAN
+        } else {
+            v.iter().fold(0.0, |m: f64, x| m.max(x.abs()))
+        };
+        let got = super::max_abs(&v);
+        assert!(
+            got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+            "max_abs of {v:?}: {got:e}, the fold gives {want:e}"
+        );
     }
 }
