@@ -781,31 +781,42 @@ fn print_kernel_ratios(cold: &pipeline::RunSummary) {
 
 /// Runs above this many particle-steps get their recording overhead
 /// measured: every paper run that takes more than a few hundredths of a
-/// second, about 99.9 % of the paper stages' particle-steps.
+/// second (the line says what share of the particle-steps they hold).
 const OVERHEAD_MIN_PARTICLE_STEPS: f64 = 1e8;
-/// How many times each run is timed, as run and bare (the best counts).
-const OVERHEAD_REPEATS: usize = 2;
-/// Runs above this many are listed one by one (the four longest, which decide
+/// Runs above this many are listed one by one (the longest, which decide
 /// the makespan); the rest enter the worst ratio and the total.
 const OVERHEAD_LIST_PARTICLE_STEPS: f64 = 2e9;
 
+/// How many times a run is timed, as run and bare, interleaved (the best of
+/// each counts: on a shared machine the minimum is the run's own cost). The
+/// short runs are timed more often, since the worst of many ratios is the
+/// one noise inflates most.
+fn overhead_repeats(particle_steps: f64) -> usize {
+    if particle_steps >= OVERHEAD_LIST_PARTICLE_STEPS {
+        2
+    } else {
+        5
+    }
+}
+
 /// What recording costs: each run above [`OVERHEAD_MIN_PARTICLE_STEPS`]
-/// timed alone on one thread as the stages run it, and integrated bare
-/// (no events, no snapshots, one sample at the end), so that both see the
-/// same chain states. Unlike the ratio to the bare kernel's standard problem,
-/// this separates the recording from the cost of the state itself: behind a
-/// sphere pulse with friction every contact stays closed and every block
-/// takes its square roots, which the struck standard problem, mostly at rest,
-/// does not. The total (all such runs as run, against all of them bare) is
-/// what the schedule pays.
+/// timed alone on one thread as the stages run it, and integrated bare (no
+/// events, no snapshots, one sample at the end), so that both see the same
+/// chain states. Unlike the ratio to the bare kernel's standard problem, this
+/// separates the recording from the cost of the state itself: behind a sphere
+/// pulse with friction every contact stays closed and every block takes its
+/// square roots, which the struck standard problem, mostly at rest, does not.
+/// The total is the CPU time of all those runs as run against bare, one
+/// thread each; the schedule spreads it over the threads.
 fn print_recording_overhead(specs: &[granchain::sim::RunSpec]) -> Result<()> {
     let timed = |s: &granchain::sim::RunSpec| -> Result<(f64, u64)> {
         let t = std::time::Instant::now();
         let trace = granchain::sim::simulate(s)?;
         Ok((t.elapsed().as_secs_f64(), trace.stats.particle_steps))
     };
+    let all_steps: f64 = specs.iter().map(granchain::cost::particle_steps).sum();
     let mut worst: Option<(f64, String)> = None;
-    let (mut all_with, mut all_without, mut count) = (0.0, 0.0, 0);
+    let (mut all_with, mut all_without, mut covered, mut count) = (0.0, 0.0, 0.0, 0);
     for spec in specs {
         let cost = granchain::cost::particle_steps(spec);
         if cost < OVERHEAD_MIN_PARTICLE_STEPS {
@@ -817,15 +828,14 @@ fn print_recording_overhead(specs: &[granchain::sim::RunSpec]) -> Result<()> {
         bare.record_peaks = false;
         bare.snapshot_times.clear();
         bare.sample_interval = bare.t_end;
-        // Interleaved, the best of OVERHEAD_REPEATS each: on a shared machine
-        // the minimum is the run's own cost.
         let (mut with, mut without, mut steps) = (f64::INFINITY, f64::INFINITY, 0);
-        for _ in 0..OVERHEAD_REPEATS {
+        for _ in 0..overhead_repeats(cost) {
             let (w, n) = timed(spec)?;
             (with, steps) = (with.min(w), n);
             without = without.min(timed(&bare)?.0);
         }
-        (all_with, all_without, count) = (all_with + with, all_without + without, count + 1);
+        (all_with, all_without) = (all_with + with, all_without + without);
+        (covered, count) = (covered + cost, count + 1);
         let ratio = with / without;
         let label = label_of(spec.n, spec.gamma, spec.dt, spec.t_end);
         if cost >= OVERHEAD_LIST_PARTICLE_STEPS {
@@ -838,20 +848,20 @@ fn print_recording_overhead(specs: &[granchain::sim::RunSpec]) -> Result<()> {
             worst = Some((ratio, label));
         }
     }
-    match worst {
-        Some((ratio, label)) => {
-            println!(
-                "worst recording overhead: ratio={ratio:.3} {label} (of {count} runs above {OVERHEAD_MIN_PARTICLE_STEPS:e} particle-steps)"
-            );
-            println!(
-                "total recording overhead: ratio={:.3} ({all_with:.2} s as run, {all_without:.2} s bare, {count} runs)",
-                all_with / all_without
-            );
-        }
-        None => println!(
+    let Some((ratio, label)) = worst else {
+        println!(
             "worst recording overhead: no run above {OVERHEAD_MIN_PARTICLE_STEPS:e} particle-steps"
-        ),
-    }
+        );
+        return Ok(());
+    };
+    let share = 100.0 * covered / all_steps;
+    println!(
+        "worst recording overhead: ratio={ratio:.3} {label} (of the {count} runs above {OVERHEAD_MIN_PARTICLE_STEPS:e} particle-steps, {share:.2} % of the paper's)"
+    );
+    println!(
+        "total recording overhead: ratio={:.3} ({all_with:.2} s as run, {all_without:.2} s bare: CPU time of those {count} runs, one thread each)",
+        all_with / all_without
+    );
     Ok(())
 }
 

@@ -309,30 +309,12 @@ fn open_margin<G: Granules>(spec: &RunSpec, chain: &G) -> OpenMargin {
     OpenMargin::new(spec.t_end, spec.initial_energy(), min_mass)
 }
 
-/// The largest `|x|` (NaN if there is a NaN: the filter's premise then fails),
-/// found lane-wise, since a maximum is exact in any order.
+/// The largest `|x|` (NaN if there is a NaN: the filter's premise then fails).
 fn max_abs(x: &[f64]) -> f64 {
-    const L: usize = 8;
-    let (mut lanes, mut nan) = ([0.0f64; L], false);
-    let chunks = x.chunks_exact(L);
-    let rest = chunks.remainder();
-    for c in chunks {
-        for (m, &v) in lanes.iter_mut().zip(c) {
-            let a = v.abs();
-            *m = if a > *m { a } else { *m };
-            nan |= v.is_nan();
-        }
+    if x.iter().any(|v| v.is_nan()) {
+        return f64::NAN;
     }
-    nan |= rest.iter().any(|v| v.is_nan());
-    let top = lanes
-        .iter()
-        .chain(rest)
-        .fold(0.0, |m: f64, &v| m.max(v.abs()));
-    if nan {
-        f64::NAN
-    } else {
-        top
-    }
+    observe::lanewise_max(x, f64::abs).max(0.0)
 }
 
 /// Steps `steps` (indices `n`, each from `t_n` to `t_{n+1}`), growing the

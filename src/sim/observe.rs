@@ -139,23 +139,11 @@ impl Parts<'_> {
 }
 
 /// The first largest value of `v` and its index (0 and -inf if none is
-/// above -inf). The largest value is found lane-wise (a maximum is exact in
-/// any order; NaN never wins), then its first occurrence: the same result as
-/// one scan that keeps the first value above all before it.
+/// above -inf): the largest value found lane-wise ([`lanewise_max`]), then
+/// its first occurrence. The same result as one scan that keeps the first
+/// value above all before it.
 pub(super) fn first_max(v: &[f64]) -> (usize, f64) {
-    const L: usize = 8;
-    let mut lanes = [f64::NEG_INFINITY; L];
-    let chunks = v.chunks_exact(L);
-    let rest = chunks.remainder();
-    for c in chunks {
-        for (m, &x) in lanes.iter_mut().zip(c) {
-            *m = if x > *m { x } else { *m };
-        }
-    }
-    let top = lanes
-        .iter()
-        .chain(rest)
-        .fold(f64::NEG_INFINITY, |m, &x| if x > m { x } else { m });
+    let top = lanewise_max(v, |x| x);
     if top == f64::NEG_INFINITY {
         return (0, top);
     }
@@ -164,6 +152,28 @@ pub(super) fn first_max(v: &[f64]) -> (usize, f64) {
         Some(k) => (k, v[k]),
         None => (0, f64::NEG_INFINITY),
     }
+}
+
+/// The largest `f(x)` over `v` (-inf if none is above -inf; NaN never wins),
+/// eight lanes at a time: a maximum is exact in any order, so this is the
+/// value of a scan, up to the sign of a zero.
+#[inline(always)]
+pub(super) fn lanewise_max(v: &[f64], f: impl Fn(f64) -> f64) -> f64 {
+    const L: usize = 8;
+    let mut lanes = [f64::NEG_INFINITY; L];
+    let chunks = v.chunks_exact(L);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for (m, &x) in lanes.iter_mut().zip(c) {
+            let y = f(x);
+            *m = if y > *m { y } else { *m };
+        }
+    }
+    let rest = rest.iter().map(|&x| f(x));
+    lanes
+        .into_iter()
+        .chain(rest)
+        .fold(f64::NEG_INFINITY, |m, y| if y > m { y } else { m })
 }
 
 impl Totals {

@@ -561,8 +561,9 @@ pub fn synchronise<L: Law, G: Granules>(
     #[cfg(target_arch = "x86_64")]
     if super::step::has_avx512() {
         if L::KIND != LawKind::Other && chain.params().is_none() {
-            // SAFETY: the CPU has the features.
-            let carry = unsafe { super::simd::synchronise_uniform(law, c, (x, u), end, out) };
+            // SAFETY: the CPU has the features and the law a vector form; the
+            // function checks the window against the arrays.
+            let carry = unsafe { super::simd::synchronise_uniform::<L>(c, (x, u), end, out) };
             synchronise_front((law, chain), c, (x, u), (end, carry), out);
             return sums(&chain, out, end);
         }

@@ -9,7 +9,8 @@
 //! that the divider and the multiply-add ports share the work. Like
 //! the portable kernel it is compiled once for the uniform chain and once for
 //! a heterogeneous one (`scheme::Granules`), whose blocks also load the
-//! per-granule factors.
+//! per-granule factors. The uniform chain's synchronisation at stops
+//! ([`synchronise_uniform`]) is here too, in the same bits as `scheme`'s.
 
 #![cfg(target_arch = "x86_64")]
 
@@ -75,9 +76,10 @@ unsafe fn three_halves<const SOFT: bool>(d: __m512d) -> (__m512d, __mmask8) {
         if fits == 0xff {
             return (_mm512_mul_pd(d, sqrt::sqrt_in_range(d)), closed);
         }
-        // Some contacts open (a frictionless wake, the pulse's edges): the
-        // open lanes take the root of 1 instead and a force of +0, the bits
-        // `vsqrtpd` gives them.
+        // Some contacts open (a frictionless wake, the pulse's edges): their
+        // lanes take the root of 1, which keeps zeros, negative overlaps and
+        // NaN out of `rsqrt14` and the multiply-adds, and the mask gives them
+        // a force of +0, as `vsqrtpd` of `max(d, 0)` does.
         if fits | !closed == 0xff {
             let x = _mm512_mask_blend_pd(closed, _mm512_set1_pd(1.0), d);
             return (
@@ -111,9 +113,19 @@ unsafe fn square(v: __m512d) -> __m512d {
 /// `|w| >= 2^-450` (or NaN), 0 elsewhere.
 #[inline(always)]
 unsafe fn weighted_lanes_square(w: __m512d) -> __m512d {
-    let keep =
-        _mm512_cmp_pd_mask::<_CMP_NLT_UQ>(_mm512_abs_pd(w), _mm512_set1_pd(WEIGHTED_SQUARE_MIN));
-    _mm512_maskz_mul_pd(keep, w, w)
+    _mm512_maskz_mul_pd(not_below(w, WEIGHTED_SQUARE_MIN), w, w)
+}
+
+/// The lanes where `|v| >= min`, or NaN (`ftz::above` keeps them).
+#[inline(always)]
+unsafe fn not_below(v: __m512d, min: f64) -> __mmask8 {
+    _mm512_cmp_pd_mask::<_CMP_NLT_UQ>(_mm512_abs_pd(v), _mm512_set1_pd(min))
+}
+
+/// `(0.5 d) d` on eight lanes.
+#[inline(always)]
+unsafe fn half_square(d: __m512d) -> __m512d {
+    _mm512_mul_pd(_mm512_mul_pd(_mm512_set1_pd(0.5), d), d)
 }
 
 #[inline(always)]
@@ -535,15 +547,19 @@ unsafe fn push_extrema<T>(
 /// Caller guarantees AVX-512F/DQ support and a law with a vector form.
 #[target_feature(enable = "avx512f,avx512dq")]
 pub unsafe fn synchronise_uniform<L: Law>(
-    _law: L,
     c: &Coeffs,
     (x, u): (&[f64], &[f64]),
     end: usize,
     out: &mut Synced,
 ) -> Carry {
+    let len = x.len();
     assert!(
-        end < x.len() && x.len() == u.len() && out.v.len() >= x.len(),
-        "synchronise: a window beyond the chain"
+        end < len
+            && u.len() == len
+            && [&out.v, &out.contact, &out.kinetic, &out.w2]
+                .iter()
+                .all(|a| a.len() >= len),
+        "synchronise: a window beyond the chain or its arrays"
     );
     let (vq, vhh) = (_mm512_set1_pd(c.q), _mm512_set1_pd(c.half_h));
     let (v, contact) = (out.v.as_mut_ptr(), out.contact.as_mut_ptr());
@@ -567,13 +583,10 @@ pub unsafe fn synchronise_uniform<L: Law>(
             _mm512_mul_pd(vhh, _mm512_sub_pd(gp, g)),
         );
         let vk = _mm512_mul_pd(vq, w);
-        let vm = above(vk, KINETIC_MIN);
         _mm512_storeu_pd(contact.add(k), energy::<L>(d));
         _mm512_storeu_pd(v.add(k), vk);
-        _mm512_storeu_pd(
-            kinetic.add(k),
-            _mm512_mul_pd(_mm512_mul_pd(_mm512_set1_pd(0.5), vm), vm),
-        );
+        let vm = _mm512_maskz_mov_pd(not_below(vk, KINETIC_MIN), vk);
+        _mm512_storeu_pd(kinetic.add(k), half_square(vm));
         _mm512_storeu_pd(w2.add(k), square(w));
         g_prev = g;
         k += B;
@@ -582,13 +595,6 @@ pub unsafe fn synchronise_uniform<L: Law>(
         k,
         g_prev: lanes(g_prev)[B - 1],
     }
-}
-
-/// `ftz::above` on eight lanes: `v`, or +0 where `|v| < min` (NaN kept).
-#[inline(always)]
-unsafe fn above(v: __m512d, min: f64) -> __m512d {
-    let keep = _mm512_cmp_pd_mask::<_CMP_NLT_UQ>(_mm512_abs_pd(v), _mm512_set1_pd(min));
-    _mm512_maskz_mov_pd(keep, v)
 }
 
 /// The law's `energy_block` on eight lanes: `d^2 / 2` (n = 2, harmonic) or
@@ -602,10 +608,9 @@ unsafe fn energy<L: Law>(d: __m512d) -> __m512d {
         let keep = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(d, _mm512_set1_pd(min));
         _mm512_maskz_mov_pd(keep, d)
     };
-    let half_square = |d| _mm512_mul_pd(_mm512_mul_pd(_mm512_set1_pd(0.5), d), d);
     match L::KIND {
         LawKind::Linear => half_square(from(ENERGY_MIN_2)),
-        LawKind::Harmonic => half_square(above(d, ENERGY_MIN_2)),
+        LawKind::Harmonic => half_square(_mm512_maskz_mov_pd(not_below(d, ENERGY_MIN_2), d)),
         LawKind::ThreeHalves => {
             let d = from(ENERGY_MIN_5_2);
             let dd = _mm512_mul_pd(_mm512_mul_pd(_mm512_set1_pd(0.4), d), d);

@@ -746,7 +746,9 @@ mod vector_forms {
         blocks.extend((0..2047).map(|e| std::array::from_fn(|_| rng.with_exponent(e))));
         blocks.push([-0.5; 8]);
         // Closed contacts in the range beside open ones (a frictionless wake):
-        // the software root with the open lanes masked.
+        // the software root with the open lanes masked. `mixed` below counts
+        // such inputs; that they take the masked path is the benchmark's to
+        // show, since either path gives the same bits.
         let mixed_at = blocks.len();
         blocks.extend((0..20_000).map(|_| {
             std::array::from_fn(|_| match rng.next() % 3 {
@@ -793,32 +795,40 @@ mod vector_forms {
     /// which `synchronise` takes on this CPU) against the generic one, array by
     /// array and bit for bit, for each law with a vector form. Every other
     /// position is 0, so the overlaps take the drawn values and their
-    /// negatives exactly: all exponents (the energies' thresholds among them),
-    /// zeros of both signs, infinities and NaN; the velocities likewise reach
-    /// the kinetic energy's and `w^2`'s thresholds.
+    /// negatives exactly: all exponents, each threshold of the energies,
+    /// kinetic energy and `w^2` and the doubles either side of it, zeros of
+    /// both signs, infinities and NaN (compared as NaN). Where both contacts of a granule are open
+    /// and gamma = 0, `v = w = u` exactly, so the velocities' thresholds are hit
+    /// too. Chains from one granule up (no block at all) to a thousand.
     #[test]
     fn the_vector_synchronisation_matches_the_generic_one() {
         if !vector_kernel_available("the_vector_synchronisation_matches_the_generic_one") {
             return;
         }
+        use crate::sim::ftz::SQUARE_MIN;
+        use crate::sim::law::{ENERGY_MIN_2, ENERGY_MIN_5_2};
+        use crate::sim::scheme::KINETIC_MIN;
         let mut rng = Bits(0x5e7c);
-        let special = [0.0, -0.0, f64::INFINITY, f64::NAN, 1.0];
+        let mut special = vec![0.0, -0.0, f64::INFINITY, f64::NAN, 1.0];
+        for t in [ENERGY_MIN_2, ENERGY_MIN_5_2, KINETIC_MIN, SQUARE_MIN] {
+            special.extend([t, step_by(t, -1), step_by(t, 1)]);
+        }
         let draw = |rng: &mut Bits| -> f64 {
             let (kind, pick) = (rng.next() % 8, rng.next());
-            let sign = if pick & 1 == 0 { 1.0 } else { -1.0 };
+            let sign = if rng.next() & 1 == 0 { 1.0 } else { -1.0 };
             match kind {
-                0 => special[(pick >> 1) as usize % special.len()],
-                1..=3 => sign * rng.with_exponent(400 + pick % 250),
+                0 | 1 => sign * special[pick as usize % special.len()],
+                2 | 3 => sign * rng.with_exponent(400 + pick % 250),
                 _ => sign * rng.unit(),
             }
         };
-        let len = 1003;
-        for case in 0..60 {
+        for case in 0..80 {
+            let len = if case < 24 { case + 1 } else { 1003 };
             let x: Vec<f64> = (0..len)
                 .map(|k| if k % 2 == 0 { draw(&mut rng) } else { 0.0 })
                 .collect();
             let u: Vec<f64> = (0..len).map(|_| draw(&mut rng)).collect();
-            let end = len - 1 - case % 9;
+            let end = len - 1 - (case % 9).min(len - 1);
             let c = Coeffs::new(0.01, if case % 2 == 0 { 0.0 } else { 0.05 });
             let both = |lc: &dyn Fn(&mut Synced, bool)| {
                 let (mut fast, mut generic) = (Synced::zeros(len), Synced::zeros(len));
@@ -831,9 +841,13 @@ mod vector_forms {
                     ("w2", &fast.w2, &generic.w2),
                 ] {
                     for k in 0..=end {
-                        assert_eq!(
-                            a[k].to_bits(),
-                            b[k].to_bits(),
+                        // A NaN as a NaN: neither side fixes its sign or payload
+                        // (which operand's NaN an add passes on), and a run stops
+                        // at a non-finite state.
+                        let same =
+                            a[k].to_bits() == b[k].to_bits() || a[k].is_nan() && b[k].is_nan();
+                        assert!(
+                            same,
                             "case {case}: {name}[{k}] = {:e}, the generic synchronisation gives {:e}",
                             a[k],
                             b[k]
@@ -988,7 +1002,12 @@ fn maxima_cases() -> Vec<Vec<f64>> {
         seed ^= seed << 17;
         seed
     };
-    let mut cases = vec![Vec::new()];
+    // A zero tie whose lane maximum is +0 and whose first zero is -0 (index 2,
+    // lane 2; +0 at index 9, lane 1, which the lanes meet first): the value
+    // returned must be the first zero's.
+    let mut tie = vec![-1.0; 16];
+    (tie[2], tie[9]) = (-0.0, 0.0);
+    let mut cases = vec![Vec::new(), tie];
     for len in (1..=24).chain([100, 1000, 4097]) {
         for _ in 0..200 {
             let narrow = pick() % 4;
