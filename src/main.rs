@@ -876,6 +876,9 @@ fn bench_figures(quick: bool, cache: Option<PathBuf>) -> Result<()> {
     result
 }
 
+/// How many times `bench-figures` runs the paper's stages cold.
+const COLD_REPEATS: usize = 2;
+
 fn bench_in(root: &Path, quick: bool) -> Result<()> {
     let paper = pipeline::paper_stage_ids();
     let all: Vec<String> = granchain::figures::registry()
@@ -889,8 +892,25 @@ fn bench_in(root: &Path, quick: bool) -> Result<()> {
         command: command_line(),
         cache: Some(cache),
     };
-    let paper_opts = opts(paper.clone(), "paper", fresh_dir(root, "cache-paper")?);
-    let cold = pipeline::run_figures(&paper_opts, &|_| {})?;
+    // Cold: each time from a fresh cache, the best of COLD_REPEATS (the
+    // minimum is the pipeline's own cost on a shared machine); the warm runs
+    // below reuse the last one's cache.
+    let mut colds = Vec::new();
+    let mut paper_opts = opts(paper.clone(), "paper", fresh_dir(root, "cache-paper")?);
+    for i in 0..COLD_REPEATS {
+        if i > 0 {
+            paper_opts.cache = Some(fresh_dir(root, &format!("cache-paper-{i}"))?);
+        }
+        colds.push(pipeline::run_figures(&paper_opts, &|_| {})?);
+    }
+    let cold_walls: Vec<String> = colds
+        .iter()
+        .map(|c| format!("{:.2}", c.total_wall_seconds))
+        .collect();
+    let cold = colds
+        .into_iter()
+        .min_by(|a, b| a.total_wall_seconds.total_cmp(&b.total_wall_seconds))
+        .expect("at least one cold run");
     // Warm: every run cached, every figure redrawn; best of three on a shared
     // machine.
     let mut warm = f64::INFINITY;
@@ -932,8 +952,9 @@ fn bench_in(root: &Path, quick: bool) -> Result<()> {
     }
     let steps = cold.particle_steps_simulated as f64;
     println!(
-        "paper stages cold: wall_s={:.2} (runs={}, particle_steps={:.4e}, particle_steps_per_s={:.3e}, threads={})",
+        "paper stages cold: wall_s={:.2} (best of {COLD_REPEATS}: {} s; runs={}, particle_steps={:.4e}, particle_steps_per_s={:.3e}, threads={})",
         cold.total_wall_seconds,
+        cold_walls.join(", "),
         cold.runs.len(),
         steps,
         steps / cold.runs_wall_seconds,
