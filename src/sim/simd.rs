@@ -51,9 +51,12 @@ unsafe fn force<L: Law, const SOFT: bool, const CLOSED: bool>(d: __m512d) -> (__
 /// The n = 5/2 force `d sqrt(d)` for `d > 0`, 0 elsewhere (`law::HertzThreeHalves`),
 /// with the bits of `f64::sqrt` either way:
 ///
-/// - with `SOFT`, a block whose every closed contact's overlap lies in the
-///   range of `sim::sqrt` (behind the front) takes that module's correctly
-///   rounded root, which runs on the multiply-add ports;
+/// - with `SOFT`, a block whose every overlap lies in the range of `sim::sqrt`
+///   (closed contacts, behind the front) takes that module's correctly rounded
+///   root, which runs on the multiply-add ports (a block with open contacts
+///   too takes `vsqrtpd`: with the software root there, a frictionless sphere
+///   run, whose wake mixes them, integrates 20 % faster bare but runs 15 %
+///   slower with the events the stages record, measured);
 /// - any other block takes `vsqrtpd`, which runs on the divider, or nothing at
 ///   all when every contact is open.
 ///
@@ -71,22 +74,8 @@ unsafe fn three_halves<const SOFT: bool>(d: __m512d) -> (__m512d, __mmask8) {
     if closed == 0 {
         return (zero, 0);
     }
-    if SOFT {
-        let fits = sqrt::in_range(d);
-        if fits == 0xff {
-            return (_mm512_mul_pd(d, sqrt::sqrt_in_range(d)), closed);
-        }
-        // Some contacts open (a frictionless wake, the pulse's edges): their
-        // lanes take the root of 1, which keeps zeros, negative overlaps and
-        // NaN out of `rsqrt14` and the multiply-adds, and the mask gives them
-        // a force of +0, as `vsqrtpd` of `max(d, 0)` does.
-        if fits | !closed == 0xff {
-            let x = _mm512_mask_blend_pd(closed, _mm512_set1_pd(1.0), d);
-            return (
-                _mm512_maskz_mul_pd(closed, d, sqrt::sqrt_in_range(x)),
-                closed,
-            );
-        }
+    if SOFT && sqrt::in_range(d) == 0xff {
+        return (_mm512_mul_pd(d, sqrt::sqrt_in_range(d)), closed);
     }
     (_mm512_mul_pd(dm, _mm512_sqrt_pd(dm)), closed)
 }

@@ -65,10 +65,9 @@
 //! [`MIN`] = 2^-900 and [`MAX`] = 2^900 keep every intermediate normal and
 //! finite (`y0` within 2^-450..2^451, residuals at least 2^-1006), as the proof
 //! needs, and keep subnormals, which cost ~100 ns each on x86, out of the
-//! arithmetic. The kernel takes `vsqrtpd` for a block with a closed contact
-//! outside (the tiny overlaps at the very front, infinities); open contacts
-//! (zeros, negative overlaps, NaN) take the root of 1 in their lanes and a
-//! force of +0, so the force is the same function of `d` everywhere.
+//! arithmetic. The kernel takes `vsqrtpd` for a block with a lane outside
+//! (zeros, open contacts, the tiny overlaps at the very front, infinities and
+//! NaN), so the force is the same function of `d` everywhere.
 
 #![cfg(target_arch = "x86_64")]
 

@@ -745,10 +745,8 @@ mod vector_forms {
         blocks.extend((0..20_000).map(|_| std::array::from_fn(|_| 1.5 * rng.unit())));
         blocks.extend((0..2047).map(|e| std::array::from_fn(|_| rng.with_exponent(e))));
         blocks.push([-0.5; 8]);
-        // Closed contacts in the range beside open ones (a frictionless wake):
-        // the software root with the open lanes masked. `mixed` below counts
-        // such inputs; that they take the masked path is the benchmark's to
-        // show, since either path gives the same bits.
+        // Closed contacts in the range beside open ones (a frictionless wake),
+        // which take `vsqrtpd` in both kinds of block.
         let mixed_at = blocks.len();
         blocks.extend((0..20_000).map(|_| {
             std::array::from_fn(|_| match rng.next() % 3 {
