@@ -147,9 +147,8 @@ fn block_events(
                 w: b.w[j],
                 a: b.a[j],
             };
-            let own = Own::of(p, c, k + j);
             ev.openings
-                .record(k + j, || opening(k + j, cross, own, ctx));
+                .record(k + j, || opening(k + j, cross, Own::of(p, c, k + j), ctx));
         }
         if let Some(t) = ev.tracker.as_mut() {
             t.track(k + j, b.w[j], Own::of(p, c, k + j).q, ctx);

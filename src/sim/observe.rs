@@ -76,7 +76,7 @@ struct Running {
 }
 
 impl Parts<'_> {
-    /// The sums, and the sum of `extra` (0 without it). The velocity maximum
+    /// The sums, and the sum of `extra` (+0 without it). The velocity maximum
     /// and the pulse's tail are found first, so that one pass in granule order
     /// forms every sum, the pulse's included, each in the order a pass of its
     /// own would take.
@@ -108,7 +108,7 @@ impl Parts<'_> {
             pulse_kinetic: r.pulse_kinetic,
             pulse_potential: r.pulse_potential,
         };
-        (if self.extra.is_some() { r.extra } else { 0.0 }, totals)
+        (r.extra, totals)
     }
 
     /// Adds granules `range` to `r`; `PK`, `PP`: to the pulse's kinetic and
@@ -148,10 +148,9 @@ pub(super) fn first_max(v: &[f64]) -> (usize, f64) {
         return (0, top);
     }
     // `==` takes either zero for the other, as the scan's `>` does.
-    match v.iter().position(|&x| x == top) {
-        Some(k) => (k, v[k]),
-        None => (0, f64::NEG_INFINITY),
-    }
+    let k = v.iter().position(|&x| x == top);
+    let k = k.expect("the maximum is one of the values");
+    (k, v[k])
 }
 
 /// The largest `f(x)` over `v` (-inf if none is above -inf; NaN never wins),

@@ -558,6 +558,19 @@ pub fn synchronise<L: Law, G: Granules>(
     end: usize,
     out: &mut Synced,
 ) -> (f64, Totals) {
+    synchronise_any((law, chain), c, (x, u), end, out);
+    sums(&chain, out, end)
+}
+
+/// The per-granule part of [`synchronise`], on the fastest path this CPU and
+/// chain have; every path gives the same bits.
+fn synchronise_any<L: Law, G: Granules>(
+    (law, chain): (L, G),
+    c: &Coeffs,
+    (x, u): (&[f64], &[f64]),
+    end: usize,
+    out: &mut Synced,
+) {
     #[cfg(target_arch = "x86_64")]
     if super::step::has_avx512() {
         if L::KIND != LawKind::Other && chain.params().is_none() {
@@ -565,15 +578,14 @@ pub fn synchronise<L: Law, G: Granules>(
             // function checks the window against the arrays.
             let carry = unsafe { super::simd::synchronise_uniform::<L>(c, (x, u), end, out) };
             synchronise_front((law, chain), c, (x, u), (end, carry), out);
-            return sums(&chain, out, end);
+        } else {
+            // SAFETY: the CPU has the features; the code is the same, only the
+            // compiler's choice of vector instructions differs (never fused).
+            unsafe { synchronise_avx512((law, chain), c, (x, u), end, out) };
         }
-        // SAFETY: the CPU has the features; the code is the same, only the
-        // compiler's choice of vector instructions differs (never fused).
-        unsafe { synchronise_avx512((law, chain), c, (x, u), end, out) };
-        return sums(&chain, out, end);
+        return;
     }
     synchronise_granules((law, chain), c, (x, u), end, out);
-    sums(&chain, out, end)
 }
 
 /// [`synchronise_granules`] compiled for AVX-512.

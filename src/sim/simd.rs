@@ -446,8 +446,10 @@ unsafe fn push_openings(
             w: wl[j],
             a: al[j],
         };
-        let own = Own::of(run.params, &run.ctx.coeffs, b.k + j);
-        out.record(b.k + j, || opening(b.k + j, cross, own, run.ctx));
+        out.record(b.k + j, || {
+            let own = Own::of(run.params, &run.ctx.coeffs, b.k + j);
+            opening(b.k + j, cross, own, run.ctx)
+        });
     });
 }
 

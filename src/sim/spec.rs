@@ -450,11 +450,9 @@ impl RunSpec {
             let allowed = format!("must be finite and >= dt = {}", num(self.dt));
             return Err(invalid("sample_interval", self.sample_interval, allowed));
         }
-        if let Some(k) = self.openings_per_contact {
-            if k == 0 {
-                let allowed = "at least 1 (or absent: every opening)";
-                return Err(invalid_count("openings_per_contact", 0, allowed));
-            }
+        if self.openings_per_contact == Some(0) {
+            let allowed = "at least 1 (or absent: every opening)";
+            return Err(invalid_count("openings_per_contact", 0, allowed));
         }
         Ok(())
     }
