@@ -93,6 +93,7 @@ pub fn plan(args: PlanArgs) -> Result<()> {
         mode,
         command: command_line(),
         cache: Some(cache.clone()),
+        keep_stale_cache: false,
     };
     let specs = pipeline::planned_runs(&opts)?;
     let meta = PlanMeta {

@@ -54,6 +54,11 @@ enum Cmd {
         /// data/cache under --out; the GRANCHAIN_CACHE variable sets it too).
         #[arg(long, value_name = "DIR")]
         cache: Option<PathBuf>,
+        /// Keep the cache files of other versions of the simulator (for a
+        /// cache folder two versions share); by default they are removed,
+        /// since no key of this version can name them.
+        #[arg(long)]
+        keep_stale_cache: bool,
     },
     /// Write report/index.html from data/claims.json and the figure metadata.
     #[command(after_help = "Example:\n  granchain report\n  granchain report --out target/quick")]
@@ -466,19 +471,30 @@ pub(crate) fn cache_choice(flag: Option<PathBuf>) -> Result<Option<PathBuf>> {
     Ok(Some(dir))
 }
 
-fn figures(only: Vec<String>, mode: Mode, out: &Path, cache: Option<PathBuf>) -> Result<()> {
-    granchain::figures::select(&only)?;
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("cannot create output folder {}", out.display()))?;
+/// What `granchain figures` was asked for.
+struct FiguresCmd {
+    only: Vec<String>,
+    mode: Mode,
+    out: PathBuf,
+    cache: Option<PathBuf>,
+    keep_stale_cache: bool,
+}
+
+fn figures(cmd: FiguresCmd) -> Result<()> {
+    granchain::figures::select(&cmd.only)?;
+    std::fs::create_dir_all(&cmd.out)
+        .with_context(|| format!("cannot create output folder {}", cmd.out.display()))?;
     let opts = Options {
-        root: out.to_path_buf(),
-        only,
-        mode,
+        root: cmd.out,
+        only: cmd.only,
+        mode: cmd.mode,
         command: command_line(),
-        cache: cache_choice(cache)?,
+        cache: cache_choice(cmd.cache)?,
+        keep_stale_cache: cmd.keep_stale_cache,
     };
     let pb = ProgressBar::hidden();
-    let progress = |p: Progress| match p {
+    let progress = |p: Progress| {
+        match p {
         Progress::Planned { runs } => {
             pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
             pb.set_length(runs as u64);
@@ -501,10 +517,17 @@ fn figures(only: Vec<String>, mode: Mode, out: &Path, cache: Option<PathBuf>) ->
             ));
         }
         Progress::StageDone { id } => pb.set_message(format!("stage {id} done")),
+        Progress::CacheSwept { dir, swept } => pb.println(format!(
+            "cache: removed {} files ({:.1} MB) of other simulator versions from {} (--keep-stale-cache keeps them)",
+            swept.files,
+            swept.bytes as f64 / 1e6,
+            dir.display()
+        )),
         Progress::CacheRejected { path, reason } => pb.println(format!(
             "warning: cache file {} is not a complete run ({reason}): simulating it again",
             path.display()
         )),
+    }
     };
     let summary = pipeline::run_figures(&opts, &progress)?;
     pb.finish_and_clear();
@@ -891,6 +914,7 @@ fn bench_in(root: &Path, quick: bool) -> Result<()> {
         mode: mode_of(quick, false),
         command: command_line(),
         cache: Some(cache),
+        keep_stale_cache: false,
     };
     // Cold: each time from a fresh cache, the best of COLD_REPEATS (the
     // minimum is the pipeline's own cost on a shared machine); the warm runs
@@ -1012,7 +1036,14 @@ fn main() -> ExitCode {
             out,
             tiny,
             cache,
-        } => figures(only, mode_of(quick, tiny), &out, cache),
+            keep_stale_cache,
+        } => figures(FiguresCmd {
+            only,
+            mode: mode_of(quick, tiny),
+            out,
+            cache,
+            keep_stale_cache,
+        }),
         Cmd::Report { out } => pipeline::write_report(&out)
             .map(|p| eprintln!("wrote {}", p.display()))
             .map_err(Into::into),

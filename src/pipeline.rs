@@ -83,6 +83,9 @@ pub struct Options {
     pub command: String,
     /// The run cache folder; `None`: `data/cache` under `root`.
     pub cache: Option<PathBuf>,
+    /// Keep the cache files of other simulator sources (a folder shared by
+    /// two versions); by default they are removed ([`Cache::remove_stale`]).
+    pub keep_stale_cache: bool,
 }
 
 impl Options {
@@ -177,6 +180,11 @@ pub enum Progress<'a> {
     RunDone {
         spec: &'a RunSpec,
         cached: bool,
+    },
+    /// Cache files of another simulator source, removed before the runs.
+    CacheSwept {
+        dir: &'a Path,
+        swept: store::Swept,
     },
     /// A cache file that is not a complete run of its spec; the run is simulated again.
     CacheRejected {
@@ -390,10 +398,19 @@ pub fn run_figures(
     let data = data_dir(&opts.root);
     let cache = Cache::new(opts.cache_dir());
     // A killed run leaves its temporary file (never the real one): sweep those
-    // of processes that are gone, and the cache files of the old JSON format.
+    // of processes that are gone, and the cache files no key of this
+    // simulator can name.
     store::remove_temporaries(&data);
     store::remove_temporaries(&cache.dir);
-    store::remove_legacy_cache_files(&cache.dir);
+    if !opts.keep_stale_cache {
+        let swept = cache.remove_stale();
+        if swept.files > 0 {
+            progress(Progress::CacheSwept {
+                dir: &cache.dir,
+                swept,
+            });
+        }
+    }
     let mut prov = store::provenance(&opts.command, mode.is_reduced());
     prov.mode_notes = figures::mode_notes(mode);
 

@@ -154,22 +154,46 @@ pub fn remove_temporaries(dir: &Path) {
     }
 }
 
-/// Remove cache files of the old JSON format (`run-<32 hex digits>.json`),
-/// which no version reads any more.
-pub fn remove_legacy_cache_files(dir: &Path) {
-    let legacy = |name: &str| {
-        name.strip_prefix("run-")
-            .and_then(|n| n.strip_suffix(".json"))
-            .is_some_and(|k| k.len() == 32 && k.bytes().all(|b| b.is_ascii_hexdigit()))
+/// What [`Cache::remove_stale`] removed.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Swept {
+    pub files: u64,
+    pub bytes: u64,
+}
+
+/// Whether `s` is `len` lowercase hex digits.
+fn is_hex(s: &str, len: usize) -> bool {
+    s.len() == len
+        && s.bytes()
+            .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+}
+
+/// Whether `name` is a cache file that a simulator with source tag `tag`
+/// can never read: `run-<other tag>-<key>.arrow` (another simulator source),
+/// or the layouts before the tag, `run-<key>.arrow` and `run-<key>.json`.
+fn is_stale_cache_file(name: &str, tag: &str) -> bool {
+    let Some(rest) = name.strip_prefix("run-") else {
+        return false;
     };
-    if let Ok(entries) = std::fs::read_dir(dir) {
-        for e in entries.flatten() {
-            if legacy(&e.file_name().to_string_lossy()) {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
+    if let Some(stem) = rest.strip_suffix(".json") {
+        return is_hex(stem, KEY_LEN);
+    }
+    let Some(stem) = rest.strip_suffix(".arrow") else {
+        return false;
+    };
+    if is_hex(stem, KEY_LEN) {
+        return true;
+    }
+    match stem.split_once('-') {
+        Some((t, key)) => is_hex(t, TAG_LEN) && is_hex(key, KEY_LEN) && t != tag,
+        None => false,
     }
 }
+
+/// Hex digits of a cache key, and of the simulator source tag in a cache
+/// file's name.
+const KEY_LEN: usize = 32;
+const TAG_LEN: usize = 12;
 
 /// Make sure `dir` is a folder this process can write into (creating it if
 /// needed), before any work starts.
@@ -378,7 +402,7 @@ impl Cache {
                 .expect("run spec serialises")
                 .as_bytes(),
         );
-        hex(&h.finalize())[..32].to_string()
+        hex(&h.finalize())[..KEY_LEN].to_string()
     }
 
     /// The simulator's source hash this cache's keys are made with.
@@ -386,8 +410,39 @@ impl Cache {
         &self.source_hash
     }
 
+    /// `run-<tag>-<key>.arrow`, the tag being the first digits of the
+    /// simulator's source hash: so that the files another simulator wrote,
+    /// which no key of this one can name, are known by their names alone
+    /// ([`Cache::remove_stale`]).
     pub fn path(&self, spec: &RunSpec) -> PathBuf {
-        self.dir.join(format!("run-{}.arrow", self.key(spec)))
+        self.dir
+            .join(format!("run-{}-{}.arrow", self.tag(), self.key(spec)))
+    }
+
+    fn tag(&self) -> &str {
+        &self.source_hash[..TAG_LEN]
+    }
+
+    /// Removes the cache files this simulator can never read (those of
+    /// another simulator source, and of the layouts before the source tag),
+    /// so that the folder does not grow by a full cache with every change of
+    /// the simulator. Other files, and temporaries, are left alone.
+    pub fn remove_stale(&self) -> Swept {
+        let mut swept = Swept::default();
+        let Ok(entries) = std::fs::read_dir(&self.dir) else {
+            return swept;
+        };
+        for e in entries.flatten() {
+            if !is_stale_cache_file(&e.file_name().to_string_lossy(), self.tag()) {
+                continue;
+            }
+            let bytes = e.metadata().map_or(0, |m| m.len());
+            if std::fs::remove_file(e.path()).is_ok() {
+                swept.files += 1;
+                swept.bytes += bytes;
+            }
+        }
+        swept
     }
 
     /// The cached trace of exactly this spec, if a complete and intact one is there.

@@ -52,7 +52,7 @@ pub struct PlanHeader {
 pub struct PlanEntry {
     /// Its position among the entries, from 0 (`granchain run --index`).
     pub index: usize,
-    /// Its cache key (`store::Cache::key`): the file `run-<key>.arrow`.
+    /// Its cache key (`store::Cache::key`): the file `run-<tag>-<key>.arrow`.
     pub key: String,
     pub spec: RunSpec,
     /// Estimates from `cost::estimate`.

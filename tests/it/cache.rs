@@ -1,8 +1,9 @@
 //! The run cache: a trace comes back bit for bit; a truncated or corrupted
 //! file is simulated again, never read as a result; many writers of one key
 //! at once never expose a partial file; the folder is chosen by `--cache`,
-//! then `GRANCHAIN_CACHE`; the cost estimate that orders the runs follows
-//! measured particle-steps; runs are handed out longest first.
+//! then `GRANCHAIN_CACHE`; the files of other simulator versions are swept;
+//! the cost estimate that orders the runs follows measured particle-steps;
+//! runs are handed out longest first.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -372,6 +373,7 @@ fn quick_opts(root: &Path, cache: Option<PathBuf>, only: &[&str]) -> Options {
         mode: Mode::Tiny,
         command: "it cache".into(),
         cache,
+        keep_stale_cache: false,
     }
 }
 
@@ -602,21 +604,14 @@ fn only_temporaries_of_gone_writers_are_swept() {
     let orphan = format!(".run-x.arrow.{host}.{dead}.0.tmp");
     let in_flight = format!(".run-y.arrow.{host}.{live}.7.tmp");
     let elsewhere = format!(".run-z.arrow.other-host.{dead}.0.tmp");
-    let legacy = "run-0123456789abcdef0123456789abcdef.json";
     let kept = ["run-0123456789abcdef0123456789abcdef.arrow", "notes.json"];
-    for n in [orphan.as_str(), &in_flight, &elsewhere, legacy]
+    for n in [orphan.as_str(), &in_flight, &elsewhere]
         .into_iter()
         .chain(kept)
     {
         std::fs::write(root.join(n), "x").unwrap();
     }
     store::remove_temporaries(&root);
-    store::remove_legacy_cache_files(&root);
-    let mut left: Vec<String> = std::fs::read_dir(&root)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    left.sort();
     // The live writer's file and the other machine's recent one stay.
     let mut want: Vec<String> = [in_flight.as_str(), &elsewhere]
         .into_iter()
@@ -624,7 +619,93 @@ fn only_temporaries_of_gone_writers_are_swept() {
         .map(String::from)
         .collect();
     want.sort();
-    assert_eq!(left, want);
+    assert_eq!(names_in(&root), want);
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+/// The file names in `dir`, sorted.
+fn names_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn cache_files_of_other_simulator_versions_are_swept_and_only_those() {
+    let (dir, cache) = cache_in("stale");
+    let run = eventful_run();
+    cache.save(&run).unwrap();
+    let own = cache.path(&run.spec);
+    let own_name = own.file_name().unwrap().to_string_lossy().into_owned();
+    let tag = &cache.source_hash()[..12];
+    assert!(own_name.starts_with(&format!("run-{tag}-")), "{own_name}");
+    let key = "0123456789abcdef0123456789abcdef";
+    let other = if tag == "000000000000" {
+        "111111111111"
+    } else {
+        "000000000000"
+    };
+    // What no key of this simulator can name: another source's files and
+    // the two layouts before the source tag.
+    let stale = [
+        format!("run-{other}-{key}.arrow"),
+        format!("run-{key}.arrow"),
+        format!("run-{key}.json"),
+    ];
+    // Everything else stays: this source's files, names that are not cache
+    // files (a short tag, capitals, another suffix), temporaries.
+    let kept = [
+        format!("run-{tag}-{key}.arrow"),
+        format!("run-abc-{key}.arrow"),
+        format!("run-{}-{key}.arrow", other.to_uppercase().replace('0', "A")),
+        format!("run-{other}-{key}.parquet"),
+        format!(".run-{other}-{key}.arrow.host.1.0.tmp"),
+        "notes.json".to_string(),
+    ];
+    for (i, n) in stale.iter().chain(&kept).enumerate() {
+        std::fs::write(dir.join(n), vec![b'x'; 10 + i]).unwrap();
+    }
+    let swept = cache.remove_stale();
+    assert_eq!(
+        swept,
+        store::Swept {
+            files: 3,
+            bytes: 10 + 11 + 12
+        }
+    );
+    let mut want: Vec<String> = kept.to_vec();
+    want.push(own_name);
+    want.sort();
+    assert_eq!(names_in(&dir), want);
+    assert!(matches!(cache.lookup(&run.spec), Lookup::Hit(_)));
+    assert_eq!(cache.remove_stale(), store::Swept::default(), "twice");
+    let _ = std::fs::remove_dir_all(dir.parent().unwrap());
+}
+
+#[test]
+fn figures_sweep_stale_cache_files_unless_told_to_keep_them() {
+    let root = temp_root("stale-pipeline");
+    let key = "0123456789abcdef0123456789abcdef";
+    let stale = format!("run-{key}.arrow");
+    let mut opts = quick_opts(&root, None, &["fig05"]);
+    std::fs::create_dir_all(opts.cache_dir()).unwrap();
+    std::fs::write(opts.cache_dir().join(&stale), "x").unwrap();
+    opts.keep_stale_cache = true;
+    let swept = Mutex::new(Vec::new());
+    let record = |p: pipeline::Progress| {
+        if let pipeline::Progress::CacheSwept { swept: s, .. } = p {
+            swept.lock().unwrap().push(s.files);
+        }
+    };
+    pipeline::run_figures(&opts, &record).unwrap();
+    assert!(opts.cache_dir().join(&stale).exists(), "kept when asked");
+    opts.keep_stale_cache = false;
+    pipeline::run_figures(&opts, &record).unwrap();
+    assert!(!opts.cache_dir().join(&stale).exists(), "swept by default");
+    assert_eq!(swept.into_inner().unwrap(), vec![1]);
     let _ = std::fs::remove_dir_all(&root);
 }
 

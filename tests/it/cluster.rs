@@ -53,6 +53,7 @@ fn tiny_plan(only: &[&str], cache: &Path) -> Plan {
         mode: Mode::Tiny,
         command: "test".into(),
         cache: Some(cache.to_path_buf()),
+        keep_stale_cache: false,
     };
     let specs = pipeline::planned_runs(&opts).unwrap();
     let meta = PlanMeta {

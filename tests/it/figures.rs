@@ -28,6 +28,7 @@ fn run_stage_in(id: &str, root: PathBuf) -> PathBuf {
         mode: Mode::Tiny,
         command: format!("it {id}"),
         cache: None,
+        keep_stale_cache: false,
     };
     pipeline::run_figures(&opts, &|_| {}).unwrap_or_else(|e| panic!("{id}: {e}"));
     root

@@ -79,6 +79,7 @@ fn results_are_bit_identical_at_one_and_two_threads() {
             mode: granchain::figures::Mode::Tiny,
             command: "it".into(),
             cache: None,
+            keep_stale_cache: false,
         };
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
