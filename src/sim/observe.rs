@@ -143,13 +143,27 @@ impl Parts<'_> {
 /// its first occurrence. The same result as one scan that keeps the first
 /// value above all before it.
 pub(super) fn first_max(v: &[f64]) -> (usize, f64) {
+    super::step::wide_pass!(first_max_in, v, (usize, f64))
+}
+
+#[inline(always)]
+fn first_max_in(v: &[f64]) -> (usize, f64) {
     let top = lanewise_max(v, |x| x);
     if top == f64::NEG_INFINITY {
         return (0, top);
     }
-    // `==` takes either zero for the other, as the scan's `>` does.
-    let k = v.iter().position(|&x| x == top);
-    let k = k.expect("the maximum is one of the values");
+    // `==` takes either zero for the other, as the scan's `>` does. The block
+    // holding it first, eight values compared at once, then the value there.
+    let has_top = |c: &[f64]| c.iter().fold(false, |any, &x| any | (x == top));
+    let from = 8 * v
+        .chunks(8)
+        .position(has_top)
+        .expect("the maximum is a value");
+    let k = from
+        + v[from..]
+            .iter()
+            .position(|&x| x == top)
+            .expect("in its block");
     (k, v[k])
 }
 

@@ -42,3 +42,29 @@ pub fn has_avx512() -> bool {
     #[cfg(not(target_arch = "x86_64"))]
     false
 }
+
+/// The body of a function that returns `$f(x)` for a slice `x` of doubles,
+/// with `$f` (an `#[inline(always)]` function) compiled for AVX-512 where the
+/// CPU has it: for the passes over the chain at stops (maxima and their
+/// positions). The same IEEE operations either way, only the compiler's
+/// choice of vector width differs, so the result is the same to the last
+/// bit. (A generic wrapper taking `$f` as a value leaves it uninlined, in the
+/// portable instructions: measured.)
+macro_rules! wide_pass {
+    ($f:path, $x:expr, $r:ty) => {{
+        let x: &[f64] = $x;
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[target_feature(enable = "avx512f,avx512dq")]
+            unsafe fn avx512(x: &[f64]) -> $r {
+                $f(x)
+            }
+            if $crate::sim::step::has_avx512() {
+                // SAFETY: the CPU supports the features.
+                return unsafe { avx512(x) };
+            }
+        }
+        $f(x)
+    }};
+}
+pub(super) use wide_pass;
