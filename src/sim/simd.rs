@@ -304,7 +304,19 @@ unsafe fn block<
     // The velocities likewise (still the old ones: only k..k+7 are stored).
     let u_next = load_next(run.up, k, run.len);
     let d = _mm512_sub_pd(x0, shift_in(x0, x_next));
-    let (g, closed) = force::<L, SOFT, EVENTS>(d);
+    // Which of the block's contacts may have been closed the step before:
+    // where none was, none can have opened, and the force needs no mask.
+    // SAFETY: the recorder holds a byte per block (checked per step).
+    let was = if EVENTS {
+        *ev.maybe_closed.get_unchecked(k >> 3)
+    } else {
+        0
+    };
+    let (g, closed) = if was != 0 {
+        force::<L, SOFT, true>(d)
+    } else {
+        force::<L, SOFT, false>(d)
+    };
     // A heterogeneous chain's factors: k + B <= len, inside its arrays.
     let g = if G::HETERO {
         _mm512_mul_pd(_mm512_loadu_pd(run.pre.add(k)), g)
@@ -329,7 +341,7 @@ unsafe fn block<
         // The block's values go to memory (`Block`) only on the rare paths
         // that record an event, so that the hot loop keeps them in registers.
         let block = (k, [d, u0, w, a]);
-        block_openings(block, closed, run, ev);
+        block_openings(block, (closed, was), run, ev);
         if TRACK {
             // SAFETY: `blocks` takes TRACK only with a tracker.
             let t = ev.tracker.as_mut().unwrap_unchecked();
@@ -384,21 +396,27 @@ struct Block {
 /// test compares `d` with `h (u_k - u_{k+1})`, and `d_prev` itself is formed
 /// only for an opening. Only a contact with `d <= 0` that may have been closed
 /// the step before can have opened (`events::OpenMargin`), so the test runs
-/// only in blocks with such a contact; each block records which of its
-/// contacts may be closed now. `closed` (`d > 0`) comes with the force
-/// ([`force`]): behind a pulse with friction every contact stays closed and it
-/// alone decides; behind a frictionless one every contact is open and far
-/// apart, and one comparison more does.
+/// only in blocks with such a contact (`was`, the block's bits of the step
+/// before); each block records which of its contacts may be closed now.
+/// Behind a pulse whose granules have come apart no contact may have been
+/// closed, and that one comparison decides. `closed` (`d > 0`) comes with the
+/// force ([`force`]) where some contact may have been: behind a pulse with
+/// friction every contact stays closed and it alone decides.
 #[inline(always)]
 unsafe fn block_openings(
     (k, [d, u0, w, a]): BlockVals,
-    closed: __mmask8,
+    (closed, was): (__mmask8, u8),
     run: &Run,
     ev: &mut StepEvents,
 ) {
     // SAFETY: the recorder holds a bit per contact (checked per step), and
     // k + B <= len.
     let bits = ev.maybe_closed.get_unchecked_mut(k >> 3);
+    let near = || _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d, run.neg_margin);
+    if was == 0 {
+        *bits = near();
+        return;
+    }
     if closed == 0xff {
         // Every overlap is positive: all may be closed.
         *bits = 0xff;
@@ -406,8 +424,7 @@ unsafe fn block_openings(
     }
     // `d <= 0`: the lanes not closed but a NaN, which fails every test below.
     let open = !closed;
-    let was = *bits;
-    *bits = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(d, run.neg_margin);
+    *bits = near();
     // A contact that has had its share of openings (`openings_per_contact`)
     // need not be tested.
     let candidates = was & open & !ev.openings.exhausted_unchecked(k >> 3);

@@ -217,6 +217,99 @@ fn vector_and_portable_kernels_agree_to_the_last_bit_on_heterogeneous_chains() {
     }
 }
 
+/// A chain of [`MIXED_LEN`] granules stepped with the opening test and no
+/// velocity tracking, by the dispatched or the portable kernel: compressed
+/// over granules 0..600 (every contact closed, but for the kicks at 127/128
+/// and 400/401, which open contacts), apart over 600..900 with velocities that
+/// close and reopen gaps (blocks none of whose contacts may have been closed,
+/// whose contacts then close), and at rest beyond (touching, zero overlap).
+/// Longer than the masked front, so that the blocks behind it are reached.
+fn mixed_chain_run<L: Law, G: Granules>(lc: (L, G), vector: bool) -> KernelBits {
+    let len = MIXED_LEN;
+    let c = Coeffs::new(H, GAMMA);
+    let mut x = vec![0.0; len];
+    for k in 1..len {
+        let d = match k - 1 {
+            0..600 => 0.02,
+            600..900 => -0.005,
+            _ => 0.0,
+        };
+        x[k] = x[k - 1] - d;
+    }
+    let mut u: Vec<f64> = (0..len)
+        .map(|k| match k {
+            0..600 => 1e-3 * (k as f64).sin(),
+            600..900 => 0.05 * (0.7 * k as f64).sin(),
+            _ => 0.0,
+        })
+        .collect();
+    (u[127], u[128]) = (-0.4, 0.4);
+    (u[400], u[401]) = (-0.4, 0.4);
+    let mut rec = Recorder::new(len, false, false);
+    rec.set_open_margin(OpenMargin::new(MIXED_STEPS as f64 * H, 1.0, 0.5));
+    let mut win = Window::new(&mut x, &mut u, len - 1);
+    let mut sums = Vec::new();
+    for n in 0..MIXED_STEPS {
+        let ctx = StepContext::new(c, n);
+        let s = if vector {
+            step::<L, G, true>(lc, &ctx, &mut win, &mut rec)
+        } else {
+            step_portable::<L, G, true>(lc, &ctx, &mut win, &mut rec)
+        };
+        sums.push(s.to_bits());
+    }
+    let bits = |v: &[f64]| v.iter().map(|a| a.to_bits()).collect();
+    KernelBits {
+        x: bits(&x),
+        u: bits(&u),
+        sums,
+        ends: vec![len - 1],
+        openings: rec.openings.list.iter().map(opening_bits).collect(),
+        minima: Vec::new(),
+        peaks: Vec::new(),
+    }
+}
+
+/// Longer than the masked front (`scheme::SQUARE_FRONT`) and the chain's
+/// three parts, and not a multiple of 8.
+const MIXED_LEN: usize = 1503;
+const MIXED_STEPS: u64 = 1000;
+
+#[test]
+fn the_opening_test_without_tracking_gives_the_portable_bits() {
+    if !vector_kernel_available("the_opening_test_without_tracking_gives_the_portable_bits") {
+        return;
+    }
+    let random = ChainMakeup {
+        masses: MassProfile::Random { sigma: 0.4 },
+        seed: Some(11),
+        ..ChainMakeup::default()
+    };
+    let p = HeteroArrays::new(&random.arrays(MIXED_LEN, 1, GAMMA), H);
+    let check = |name: &str, v: KernelBits, w: KernelBits| {
+        // Openings at each kick, and of contacts that were apart at first.
+        let opened = |lo: usize, hi: usize| v.openings.iter().any(|o| (lo..hi).contains(&o.0));
+        assert!(
+            opened(122, 132) && opened(395, 405) && opened(620, 880),
+            "{name}: openings missing (at 127: {}, at 400: {}, apart at first: {})",
+            opened(122, 132),
+            opened(395, 405),
+            opened(620, 880)
+        );
+        assert_eq!(v.openings, w.openings, "{name}: openings differ");
+        assert_eq!(v.sums, w.sums, "{name}: sum w^2 differs");
+        assert_eq!(v, w, "{name}: state differs");
+    };
+    let cyl = |vector| mixed_chain_run((HertzLinear, Uniform), vector);
+    check("n = 2", cyl(true), cyl(false));
+    let hetero = |vector| mixed_chain_run((HertzLinear, &p), vector);
+    check("n = 2, random masses", hetero(true), hetero(false));
+    let sph = |vector| mixed_chain_run((HertzThreeHalves, Uniform), vector);
+    check("n = 5/2", sph(true), sph(false));
+    let harm = |vector| mixed_chain_run((Harmonic, Uniform), vector);
+    check("harmonic", harm(true), harm(false));
+}
+
 #[test]
 fn the_heterogeneous_path_with_unit_parameters_gives_the_uniform_bits() {
     // Unit masses and prefactors with one friction coefficient through the
