@@ -831,7 +831,10 @@ fn overhead_repeats(particle_steps: f64) -> usize {
 /// square roots, which the struck standard problem, mostly at rest, does not.
 /// The total is the CPU time of all those runs as run against bare, one
 /// thread each; the schedule spreads it over the threads.
-fn print_recording_overhead(specs: &[granchain::sim::RunSpec]) -> Result<()> {
+///
+/// Returns the runs integrated bare (the runs below that size timed once),
+/// for the pipeline's floor.
+fn print_recording_overhead(specs: &[granchain::sim::RunSpec]) -> Result<Bare> {
     let timed = |s: &granchain::sim::RunSpec| -> Result<(f64, u64)> {
         let t = std::time::Instant::now();
         let trace = granchain::sim::simulate(s)?;
@@ -840,17 +843,14 @@ fn print_recording_overhead(specs: &[granchain::sim::RunSpec]) -> Result<()> {
     let all_steps: f64 = specs.iter().map(granchain::cost::particle_steps).sum();
     let mut worst: Option<(f64, String)> = None;
     let (mut all_with, mut all_without, mut covered, mut count) = (0.0, 0.0, 0.0, 0);
+    let mut bare_all = Bare::default();
     for spec in specs {
         let cost = granchain::cost::particle_steps(spec);
+        let bare = bare_spec(spec);
         if cost < OVERHEAD_MIN_PARTICLE_STEPS {
+            bare_all.add(timed(&bare)?.0);
             continue;
         }
-        let mut bare = spec.clone();
-        bare.record_events = false;
-        bare.record_minima = false;
-        bare.record_peaks = false;
-        bare.snapshot_times.clear();
-        bare.sample_interval = bare.t_end;
         let (mut with, mut without, mut steps) = (f64::INFINITY, f64::INFINITY, 0);
         for _ in 0..overhead_repeats(cost) {
             let (w, n) = timed(spec)?;
@@ -858,6 +858,7 @@ fn print_recording_overhead(specs: &[granchain::sim::RunSpec]) -> Result<()> {
             without = without.min(timed(&bare)?.0);
         }
         (all_with, all_without) = (all_with + with, all_without + without);
+        bare_all.add(without);
         (covered, count) = (covered + cost, count + 1);
         let ratio = with / without;
         let label = label_of(spec.n, spec.gamma, spec.dt, spec.t_end);
@@ -875,7 +876,7 @@ fn print_recording_overhead(specs: &[granchain::sim::RunSpec]) -> Result<()> {
         println!(
             "worst recording overhead: no run above {OVERHEAD_MIN_PARTICLE_STEPS:e} particle-steps"
         );
-        return Ok(());
+        return Ok(bare_all);
     };
     let share = 100.0 * covered / all_steps;
     println!(
@@ -885,7 +886,50 @@ fn print_recording_overhead(specs: &[granchain::sim::RunSpec]) -> Result<()> {
         "total recording overhead: ratio={:.3} ({all_with:.2} s as run, {all_without:.2} s bare: CPU time of those {count} runs, one thread each)",
         all_with / all_without
     );
-    Ok(())
+    Ok(bare_all)
+}
+
+/// CPU seconds of runs integrated bare: their total and the longest.
+#[derive(Default, Clone, Copy)]
+struct Bare {
+    total: f64,
+    longest: f64,
+}
+
+impl Bare {
+    fn add(&mut self, seconds: f64) {
+        self.total += seconds;
+        self.longest = self.longest.max(seconds);
+    }
+}
+
+/// `spec` integrated bare: no events, no snapshots, one sample at the end.
+fn bare_spec(spec: &granchain::sim::RunSpec) -> granchain::sim::RunSpec {
+    let mut bare = spec.clone();
+    bare.record_events = false;
+    bare.record_minima = false;
+    bare.record_peaks = false;
+    bare.snapshot_times.clear();
+    bare.sample_interval = bare.t_end;
+    bare
+}
+
+/// What the paper's stages cold could take at best with this kernel: every
+/// run integrated bare (nothing recorded) on the best schedule, at least
+/// max(longest run, total / threads), plus what the cold run spent outside
+/// its runs (planning, the stages' analysis and plots, their files).
+fn print_floor(cold: &pipeline::RunSummary, bare: Bare) {
+    let threads = cold.threads.max(1) as f64;
+    let outside = (cold.total_wall_seconds - cold.runs_wall_seconds).max(0.0);
+    let floor = bare.longest.max(bare.total / threads) + outside;
+    println!(
+        "paper stages floor, recording nothing: wall_s={floor:.2} (max(longest run {:.2} s, bare CPU of all {} runs {:.2} s / {} threads), plus the cold run's {outside:.2} s outside its runs); cold/floor={:.3}",
+        bare.longest,
+        cold.runs.len(),
+        bare.total,
+        cold.threads,
+        cold.total_wall_seconds / floor
+    );
 }
 
 fn bench_figures(quick: bool, cache: Option<PathBuf>) -> Result<()> {
@@ -961,7 +1005,7 @@ fn bench_in(root: &Path, quick: bool) -> Result<()> {
     };
 
     print_kernel_ratios(&cold);
-    print_recording_overhead(&pipeline::planned_runs(&paper_opts)?)?;
+    let bare = print_recording_overhead(&pipeline::planned_runs(&paper_opts)?)?;
     if let Some(s) = cold.schedule() {
         println!(
             "makespan: {:.2} s, bound {:.2} s = max(critical run {:.2} s, total {:.2} s / {} threads); makespan/bound={:.3} (critical: {})",
@@ -984,6 +1028,7 @@ fn bench_in(root: &Path, quick: bool) -> Result<()> {
         steps / cold.runs_wall_seconds,
         cold.threads
     );
+    print_floor(&cold, bare);
     println!(
         "make figures cold (all {} stages, then the report): wall_s={:.2}{}",
         all.len(),
