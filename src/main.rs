@@ -517,12 +517,13 @@ fn figures(cmd: FiguresCmd) -> Result<()> {
             ));
         }
         Progress::StageDone { id } => pb.set_message(format!("stage {id} done")),
-        Progress::CacheSwept { dir, swept } => pb.println(format!(
+        // Before the runs are planned: the bar is not drawn yet.
+        Progress::CacheSwept { dir, swept } => eprintln!(
             "cache: removed {} files ({:.1} MB) of other simulator versions from {} (--keep-stale-cache keeps them)",
             swept.files,
             swept.bytes as f64 / 1e6,
             dir.display()
-        )),
+        ),
         Progress::CacheRejected { path, reason } => pb.println(format!(
             "warning: cache file {} is not a complete run ({reason}): simulating it again",
             path.display()

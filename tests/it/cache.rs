@@ -709,6 +709,37 @@ fn figures_sweep_stale_cache_files_unless_told_to_keep_them() {
     let _ = std::fs::remove_dir_all(&root);
 }
 
+#[test]
+fn the_command_line_says_what_it_swept() {
+    let root = temp_root("stale-cli");
+    let cache = root.join("cache");
+    std::fs::create_dir_all(&cache).unwrap();
+    let stale = cache.join("run-0123456789abcdef0123456789abcdef.arrow");
+    std::fs::write(&stale, "x").unwrap();
+    let figures = |keep: bool| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_granchain"));
+        c.args(["figures", "--tiny", "--only", "theory", "--out"])
+            .arg(&root)
+            .arg("--cache")
+            .arg(&cache);
+        if keep {
+            c.arg("--keep-stale-cache");
+        }
+        let out = c.output().unwrap();
+        assert!(out.status.success(), "{out:?}");
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let kept = figures(true);
+    assert!(stale.exists() && !kept.contains("cache: removed"), "{kept}");
+    let swept = figures(false);
+    assert!(!stale.exists(), "{swept}");
+    assert!(
+        swept.contains("cache: removed 1 files (0.0 MB) of other simulator versions"),
+        "{swept}"
+    );
+    let _ = std::fs::remove_dir_all(&root);
+}
+
 /// Measured particle-steps against the estimate, relative error.
 fn estimate_error(spec: &RunSpec, measured: u64) -> f64 {
     cost::particle_steps(spec) / measured as f64 - 1.0
