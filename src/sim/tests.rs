@@ -116,12 +116,7 @@ fn kernel_run<L: Law, G: Granules>(lc: (L, G), vector: bool, grow: bool, steps: 
     let mut win = Window::new(&mut x, &mut u, if grow { 1 } else { len - 1 });
     let (mut sums, mut ends) = (Vec::new(), Vec::new());
     for n in 0..steps {
-        let ctx = StepContext::new(c, n);
-        let s = if vector {
-            step::<L, G, true>(lc, &ctx, &mut win, &mut rec)
-        } else {
-            step_portable::<L, G, true>(lc, &ctx, &mut win, &mut rec)
-        };
+        let s = kernel_step(lc, &StepContext::new(c, n), (&mut win, &mut rec), vector);
         sums.push(s.to_bits());
         if grow && win.last_moved() && win.end + 1 < len {
             win.end += 1;
@@ -137,6 +132,21 @@ fn kernel_run<L: Law, G: Granules>(lc: (L, G), vector: bool, grow: bool, steps: 
         openings: rec.openings.list.iter().map(opening_bits).collect(),
         minima: rec.minima.iter().map(minimum_bits).collect(),
         peaks: rec.peaks.iter().map(peak_bits).collect(),
+    }
+}
+
+/// One step with events by the dispatched kernel (`vector`) or the portable
+/// one.
+fn kernel_step<L: Law, G: Granules>(
+    lc: (L, G),
+    ctx: &StepContext,
+    (win, rec): (&mut Window, &mut Recorder),
+    vector: bool,
+) -> f64 {
+    if vector {
+        step::<L, G, true>(lc, ctx, win, rec)
+    } else {
+        step_portable::<L, G, true>(lc, ctx, win, rec)
     }
 }
 
@@ -250,12 +260,7 @@ fn mixed_chain_run<L: Law, G: Granules>(lc: (L, G), vector: bool) -> KernelBits 
     let mut win = Window::new(&mut x, &mut u, len - 1);
     let mut sums = Vec::new();
     for n in 0..MIXED_STEPS {
-        let ctx = StepContext::new(c, n);
-        let s = if vector {
-            step::<L, G, true>(lc, &ctx, &mut win, &mut rec)
-        } else {
-            step_portable::<L, G, true>(lc, &ctx, &mut win, &mut rec)
-        };
+        let s = kernel_step(lc, &StepContext::new(c, n), (&mut win, &mut rec), vector);
         sums.push(s.to_bits());
     }
     let bits = |v: &[f64]| v.iter().map(|a| a.to_bits()).collect();
