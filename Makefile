@@ -16,8 +16,10 @@ $(BIN): FORCE
 FORCE:
 
 ## The whole reproduction: every figure stage (runs cached under data/cache), then the report.
+## FIGURES_FLAGS passes flags to `granchain figures` (e.g. --keep-stale-cache).
+FIGURES_FLAGS ?=
 figures: $(BIN)
-	$(BIN) figures
+	$(BIN) figures $(FIGURES_FLAGS)
 	$(BIN) report
 
 report: $(BIN)

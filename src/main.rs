@@ -54,9 +54,9 @@ enum Cmd {
         /// data/cache under --out; the GRANCHAIN_CACHE variable sets it too).
         #[arg(long, value_name = "DIR")]
         cache: Option<PathBuf>,
-        /// Keep the cache files of other versions of the simulator (for a
-        /// cache folder two versions share); by default they are removed,
-        /// since no key of this version can name them.
+        /// Keep the cache files of other versions of the simulator; by
+        /// default those last written a day ago or more are removed, since
+        /// no key of this version can name them.
         #[arg(long)]
         keep_stale_cache: bool,
     },
@@ -471,30 +471,9 @@ pub(crate) fn cache_choice(flag: Option<PathBuf>) -> Result<Option<PathBuf>> {
     Ok(Some(dir))
 }
 
-/// What `granchain figures` was asked for.
-struct FiguresCmd {
-    only: Vec<String>,
-    mode: Mode,
-    out: PathBuf,
-    cache: Option<PathBuf>,
-    keep_stale_cache: bool,
-}
-
-fn figures(cmd: FiguresCmd) -> Result<()> {
-    granchain::figures::select(&cmd.only)?;
-    std::fs::create_dir_all(&cmd.out)
-        .with_context(|| format!("cannot create output folder {}", cmd.out.display()))?;
-    let opts = Options {
-        root: cmd.out,
-        only: cmd.only,
-        mode: cmd.mode,
-        command: command_line(),
-        cache: cache_choice(cmd.cache)?,
-        keep_stale_cache: cmd.keep_stale_cache,
-    };
-    let pb = ProgressBar::hidden();
-    let progress = |p: Progress| {
-        match p {
+/// What `figures` shows of the pipeline's progress on `pb`.
+fn show_progress(pb: &ProgressBar, p: Progress) {
+    match p {
         Progress::Planned { runs } => {
             pb.set_draw_target(indicatif::ProgressDrawTarget::stderr());
             pb.set_length(runs as u64);
@@ -518,18 +497,51 @@ fn figures(cmd: FiguresCmd) -> Result<()> {
         }
         Progress::StageDone { id } => pb.set_message(format!("stage {id} done")),
         // Before the runs are planned: the bar is not drawn yet.
-        Progress::CacheSwept { dir, swept } => eprintln!(
-            "cache: removed {} files ({:.1} MB) of other simulator versions from {} (--keep-stale-cache keeps them)",
-            swept.files,
-            swept.bytes as f64 / 1e6,
-            dir.display()
-        ),
+        Progress::CacheSwept { dir, swept } => eprintln!("{}", swept_line(dir, swept)),
         Progress::CacheRejected { path, reason } => pb.println(format!(
             "warning: cache file {} is not a complete run ({reason}): simulating it again",
             path.display()
         )),
     }
+}
+
+/// What `figures` says of the cache files it removed.
+fn swept_line(dir: &Path, swept: granchain::store::Swept) -> String {
+    let files = match swept.files {
+        1 => "1 file".to_string(),
+        n => format!("{n} files"),
     };
+    format!(
+        "cache: removed {files} ({:.1} MB) that only other simulator versions read, \
+         a day old or older, from {} (--keep-stale-cache keeps them)",
+        swept.bytes as f64 / 1e6,
+        dir.display()
+    )
+}
+
+/// What `granchain figures` was asked for.
+struct FiguresCmd {
+    only: Vec<String>,
+    mode: Mode,
+    out: PathBuf,
+    cache: Option<PathBuf>,
+    keep_stale_cache: bool,
+}
+
+fn figures(cmd: FiguresCmd) -> Result<()> {
+    granchain::figures::select(&cmd.only)?;
+    std::fs::create_dir_all(&cmd.out)
+        .with_context(|| format!("cannot create output folder {}", cmd.out.display()))?;
+    let opts = Options {
+        root: cmd.out,
+        only: cmd.only,
+        mode: cmd.mode,
+        command: command_line(),
+        cache: cache_choice(cmd.cache)?,
+        keep_stale_cache: cmd.keep_stale_cache,
+    };
+    let pb = ProgressBar::hidden();
+    let progress = |p: Progress| show_progress(&pb, p);
     let summary = pipeline::run_figures(&opts, &progress)?;
     pb.finish_and_clear();
     let simulated = summary.runs.iter().filter(|r| !r.cached).count();
@@ -890,15 +902,18 @@ fn print_recording_overhead(specs: &[granchain::sim::RunSpec]) -> Result<Bare> {
     Ok(bare_all)
 }
 
-/// CPU seconds of runs integrated bare: their total and the longest.
+/// CPU seconds of runs integrated bare: how many, their total and the
+/// longest.
 #[derive(Default, Clone, Copy)]
 struct Bare {
+    runs: usize,
     total: f64,
     longest: f64,
 }
 
 impl Bare {
     fn add(&mut self, seconds: f64) {
+        self.runs += 1;
         self.total += seconds;
         self.longest = self.longest.max(seconds);
     }
@@ -926,7 +941,7 @@ fn print_floor(cold: &pipeline::RunSummary, bare: Bare) {
     println!(
         "paper stages floor, recording nothing: wall_s={floor:.2} (max(longest run {:.2} s, bare CPU of all {} runs {:.2} s / {} threads), plus the cold run's {outside:.2} s outside its runs); cold/floor={:.3}",
         bare.longest,
-        cold.runs.len(),
+        bare.runs,
         bare.total,
         cold.threads,
         cold.total_wall_seconds / floor

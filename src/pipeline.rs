@@ -83,8 +83,8 @@ pub struct Options {
     pub command: String,
     /// The run cache folder; `None`: `data/cache` under `root`.
     pub cache: Option<PathBuf>,
-    /// Keep the cache files of other simulator sources (a folder shared by
-    /// two versions); by default they are removed ([`Cache::remove_stale`]).
+    /// Keep the cache files of other simulator sources; by default those a
+    /// day old are removed ([`Cache::remove_stale`]).
     pub keep_stale_cache: bool,
 }
 

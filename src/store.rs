@@ -190,10 +190,15 @@ fn is_stale_cache_file(name: &str, tag: &str) -> bool {
     }
 }
 
-/// Hex digits of a cache key, and of the simulator source tag in a cache
-/// file's name.
+/// Hex digits of a cache key.
 const KEY_LEN: usize = 32;
+/// Hex digits of the simulator source tag in a cache file's name.
 const TAG_LEN: usize = 12;
+/// How long a cache file another simulator wrote is kept after it was last
+/// written: a day, so that runs of two versions side by side (a Slurm array
+/// of one while the other runs `figures`, or a bisection) keep each other's
+/// files, while a folder left behind by older versions is emptied.
+pub const STALE_AFTER: std::time::Duration = std::time::Duration::from_secs(24 * 3600);
 
 /// Make sure `dir` is a folder this process can write into (creating it if
 /// needed), before any work starts.
@@ -424,9 +429,10 @@ impl Cache {
     }
 
     /// Removes the cache files this simulator can never read (those of
-    /// another simulator source, and of the layouts before the source tag),
-    /// so that the folder does not grow by a full cache with every change of
-    /// the simulator. Other files, and temporaries, are left alone.
+    /// another simulator source, and of the layouts before the source tag)
+    /// once they were last written more than [`STALE_AFTER`] ago, so that the
+    /// folder does not grow by a full cache with every change of the
+    /// simulator. Other files, and temporaries, are left alone.
     pub fn remove_stale(&self) -> Swept {
         let mut swept = Swept::default();
         let Ok(entries) = std::fs::read_dir(&self.dir) else {
@@ -436,10 +442,11 @@ impl Cache {
             if !is_stale_cache_file(&e.file_name().to_string_lossy(), self.tag()) {
                 continue;
             }
-            let bytes = e.metadata().map_or(0, |m| m.len());
-            if std::fs::remove_file(e.path()).is_ok() {
+            let Ok(meta) = e.metadata() else { continue };
+            let age = meta.modified().ok().and_then(|t| t.elapsed().ok());
+            if age.is_some_and(|a| a > STALE_AFTER) && std::fs::remove_file(e.path()).is_ok() {
                 swept.files += 1;
-                swept.bytes += bytes;
+                swept.bytes += meta.len();
             }
         }
         swept

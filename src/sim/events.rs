@@ -206,8 +206,15 @@ impl Recorder {
         }
     }
 
-    /// Sets the margin of the opening test's filter ([`OpenMargin`]).
+    /// Sets the margin of the opening test's filter ([`OpenMargin`]): `tau`
+    /// is at least 0 (the vector kernel relies on it; `OpenMargin::new` and
+    /// `OFF` give such margins).
     pub fn set_open_margin(&mut self, margin: OpenMargin) {
+        assert!(
+            margin.tau >= 0.0,
+            "opening filter: a margin below 0 or NaN ({})",
+            margin.tau
+        );
         self.neg_margin = -margin.tau;
     }
 

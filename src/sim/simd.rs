@@ -341,7 +341,7 @@ unsafe fn block<
         // The block's values go to memory (`Block`) only on the rare paths
         // that record an event, so that the hot loop keeps them in registers.
         let block = (k, [d, u0, w, a]);
-        block_openings(block, (closed, was), run, ev);
+        block_openings(block, Masks { closed, was }, run, ev);
         if TRACK {
             // SAFETY: `blocks` takes TRACK only with a tracker.
             let t = ev.tracker.as_mut().unwrap_unchecked();
@@ -376,6 +376,15 @@ unsafe fn block<
     };
 }
 
+/// A block's contacts that are closed now (`d > 0`; for n = 2 and the
+/// harmonic chain formed only where `was` is not 0) and that may have been
+/// closed the step before (its `maybe_closed` byte).
+#[derive(Clone, Copy)]
+struct Masks {
+    closed: __mmask8,
+    was: u8,
+}
+
 /// A block's start and values as the hot loop holds them: `[d, u0, w, a]`
 /// of [`Block`].
 type BlockVals = (usize, [__m512d; 4]);
@@ -402,10 +411,14 @@ struct Block {
 /// closed, and that one comparison decides. `closed` (`d > 0`) comes with the
 /// force ([`force`]) where some contact may have been: behind a pulse with
 /// friction every contact stays closed and it alone decides.
+///
+/// Where `was` is 0 the bits written are `d > -tau`, which for a block of
+/// closed contacts is all of them, as the branch for such blocks writes:
+/// `tau >= 0` (`Recorder::set_open_margin` checks it).
 #[inline(always)]
 unsafe fn block_openings(
     (k, [d, u0, w, a]): BlockVals,
-    (closed, was): (__mmask8, u8),
+    Masks { closed, was }: Masks,
     run: &Run,
     ev: &mut StepEvents,
 ) {

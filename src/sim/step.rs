@@ -43,28 +43,32 @@ pub fn has_avx512() -> bool {
     false
 }
 
-/// The body of a function that returns `$f(x)` for a slice `x` of doubles,
-/// with `$f` (an `#[inline(always)]` function) compiled for AVX-512 where the
-/// CPU has it: for the passes over the chain at stops (maxima and their
-/// positions). The same IEEE operations either way, only the compiler's
-/// choice of vector width differs, so the result is the same to the last
-/// bit. (A generic wrapper taking `$f` as a value leaves it uninlined, in the
-/// portable instructions: measured.)
+/// `$f(x)` for a slice `x` of doubles, with `$f` (an `#[inline(always)]`
+/// function returning `$r`) compiled for AVX-512 where the CPU has it: for
+/// the passes over the chain at stops (maxima and their positions). The same
+/// IEEE operations either way, only the compiler's choice of vector width
+/// differs, so the result is the same to the last bit. (A generic wrapper
+/// taking `$f` as a value leaves it uninlined, in the portable instructions:
+/// measured.)
 macro_rules! wide_pass {
     ($f:path, $x:expr, $r:ty) => {{
         let x: &[f64] = $x;
         #[cfg(target_arch = "x86_64")]
-        {
+        let r: $r = {
             #[target_feature(enable = "avx512f,avx512dq")]
             unsafe fn avx512(x: &[f64]) -> $r {
                 $f(x)
             }
             if $crate::sim::step::has_avx512() {
                 // SAFETY: the CPU supports the features.
-                return unsafe { avx512(x) };
+                unsafe { avx512(x) }
+            } else {
+                $f(x)
             }
-        }
-        $f(x)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let r: $r = $f(x);
+        r
     }};
 }
 pub(super) use wide_pass;

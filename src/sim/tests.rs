@@ -256,7 +256,19 @@ fn mixed_chain_run<L: Law, G: Granules>(lc: (L, G), vector: bool) -> KernelBits 
     (u[127], u[128]) = (-0.4, 0.4);
     (u[400], u[401]) = (-0.4, 0.4);
     let mut rec = Recorder::new(len, false, false);
-    rec.set_open_margin(OpenMargin::new(MIXED_STEPS as f64 * H, 1.0, 0.5));
+    // The filter's margin as the driver forms it, from this chain's energy
+    // and lightest granule (the portable kernel has no filter: a margin too
+    // small would show as openings the vector kernel missed).
+    let p = lc.1.params();
+    let mass = |k: usize| p.map_or(1.0, |p| p.mass[k]);
+    let prefactor = |k: usize| p.map_or(1.0, |p| p.prefactor.as_slice()[k]);
+    let kinetic: f64 = (0..len).map(|k| 0.5 * mass(k) * u[k] * u[k]).sum();
+    let contact: f64 = (0..len - 1)
+        .map(|k| prefactor(k) * lc.0.potential(x[k] - x[k + 1]))
+        .sum();
+    let min_mass = (0..len).map(mass).fold(f64::INFINITY, f64::min);
+    let margin = OpenMargin::new(MIXED_STEPS as f64 * H, kinetic + contact, min_mass);
+    rec.set_open_margin(margin);
     let mut win = Window::new(&mut x, &mut u, len - 1);
     let mut sums = Vec::new();
     for n in 0..MIXED_STEPS {

@@ -623,6 +623,18 @@ fn only_temporaries_of_gone_writers_are_swept() {
     let _ = std::fs::remove_dir_all(&root);
 }
 
+/// Writes `bytes` to `path`, last modified `hours` ago.
+fn write_aged(path: &Path, bytes: &[u8], hours: u64) {
+    std::fs::write(path, bytes).unwrap();
+    let when = std::time::SystemTime::now() - std::time::Duration::from_secs(hours * 3600);
+    std::fs::File::options()
+        .write(true)
+        .open(path)
+        .unwrap()
+        .set_modified(when)
+        .unwrap();
+}
+
 /// The file names in `dir`, sorted.
 fn names_in(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
@@ -648,26 +660,30 @@ fn cache_files_of_other_simulator_versions_are_swept_and_only_those() {
     } else {
         "000000000000"
     };
-    // What no key of this simulator can name: another source's files and
-    // the two layouts before the source tag.
+    // What no key of this simulator can name, two days old: another source's
+    // files and the two layouts before the source tag.
     let stale = [
         format!("run-{other}-{key}.arrow"),
         format!("run-{key}.arrow"),
         format!("run-{key}.json"),
     ];
     // Everything else stays: this source's files, names that are not cache
-    // files (a short tag, capitals, another suffix), temporaries.
+    // files (a short tag, capitals, another suffix), temporaries, and a file
+    // of another source written within the day (another version's runs in
+    // progress beside this one).
     let kept = [
         format!("run-{tag}-{key}.arrow"),
         format!("run-abc-{key}.arrow"),
-        format!("run-{}-{key}.arrow", other.to_uppercase().replace('0', "A")),
+        format!("run-ABCDEF012345-{key}.arrow"),
         format!("run-{other}-{key}.parquet"),
         format!(".run-{other}-{key}.arrow.host.1.0.tmp"),
         "notes.json".to_string(),
     ];
     for (i, n) in stale.iter().chain(&kept).enumerate() {
-        std::fs::write(dir.join(n), vec![b'x'; 10 + i]).unwrap();
+        write_aged(&dir.join(n), &vec![b'x'; 10 + i], 48);
     }
+    let recent = format!("run-{other}-{}.arrow", "f".repeat(32));
+    write_aged(&dir.join(&recent), b"x", 23);
     let swept = cache.remove_stale();
     assert_eq!(
         swept,
@@ -677,7 +693,7 @@ fn cache_files_of_other_simulator_versions_are_swept_and_only_those() {
         }
     );
     let mut want: Vec<String> = kept.to_vec();
-    want.push(own_name);
+    want.extend([own_name, recent]);
     want.sort();
     assert_eq!(names_in(&dir), want);
     assert!(matches!(cache.lookup(&run.spec), Lookup::Hit(_)));
@@ -692,7 +708,7 @@ fn figures_sweep_stale_cache_files_unless_told_to_keep_them() {
     let stale = format!("run-{key}.arrow");
     let mut opts = quick_opts(&root, None, &["fig05"]);
     std::fs::create_dir_all(opts.cache_dir()).unwrap();
-    std::fs::write(opts.cache_dir().join(&stale), "x").unwrap();
+    write_aged(&opts.cache_dir().join(&stale), b"x", 48);
     opts.keep_stale_cache = true;
     let swept = Mutex::new(Vec::new());
     let record = |p: pipeline::Progress| {
@@ -715,7 +731,7 @@ fn the_command_line_says_what_it_swept() {
     let cache = root.join("cache");
     std::fs::create_dir_all(&cache).unwrap();
     let stale = cache.join("run-0123456789abcdef0123456789abcdef.arrow");
-    std::fs::write(&stale, "x").unwrap();
+    write_aged(&stale, b"x", 48);
     let figures = |keep: bool| {
         let mut c = Command::new(env!("CARGO_BIN_EXE_granchain"));
         c.args(["figures", "--tiny", "--only", "theory", "--out"])
@@ -734,7 +750,7 @@ fn the_command_line_says_what_it_swept() {
     let swept = figures(false);
     assert!(!stale.exists(), "{swept}");
     assert!(
-        swept.contains("cache: removed 1 files (0.0 MB) of other simulator versions"),
+        swept.contains("cache: removed 1 file (0.0 MB) that only other simulator versions read"),
         "{swept}"
     );
     let _ = std::fs::remove_dir_all(&root);
