@@ -864,12 +864,11 @@ fn print_recording_overhead(specs: &[granchain::sim::RunSpec]) -> Result<Bare> {
             bare_all.add(timed(&bare)?.0);
             continue;
         }
-        let (mut with, mut without, mut steps) = (f64::INFINITY, f64::INFINITY, 0);
-        for _ in 0..overhead_repeats(cost) {
-            let (w, n) = timed(spec)?;
-            (with, steps) = (with.min(w), n);
-            without = without.min(timed(&bare)?.0);
-        }
+        let AsRunAndBare {
+            with,
+            without,
+            steps,
+        } = time_as_run_and_bare((spec, &bare), overhead_repeats(cost), &timed)?;
         (all_with, all_without) = (all_with + with, all_without + without);
         bare_all.add(without);
         (covered, count) = (covered + cost, count + 1);
@@ -900,6 +899,34 @@ fn print_recording_overhead(specs: &[granchain::sim::RunSpec]) -> Result<Bare> {
         all_with / all_without
     );
     Ok(bare_all)
+}
+
+/// A run's best time as the stages run it (`with`) and integrated bare
+/// (`without`), and its particle-steps.
+struct AsRunAndBare {
+    with: f64,
+    without: f64,
+    steps: u64,
+}
+
+/// `spec` and its bare form timed `repeats` times each, interleaved; the
+/// best of each counts.
+fn time_as_run_and_bare(
+    (spec, bare): (&granchain::sim::RunSpec, &granchain::sim::RunSpec),
+    repeats: usize,
+    timed: &impl Fn(&granchain::sim::RunSpec) -> Result<(f64, u64)>,
+) -> Result<AsRunAndBare> {
+    let mut best = AsRunAndBare {
+        with: f64::INFINITY,
+        without: f64::INFINITY,
+        steps: 0,
+    };
+    for _ in 0..repeats {
+        let (w, n) = timed(spec)?;
+        (best.with, best.steps) = (best.with.min(w), n);
+        best.without = best.without.min(timed(bare)?.0);
+    }
+    Ok(best)
 }
 
 /// CPU seconds of runs integrated bare: how many, their total and the

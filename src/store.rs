@@ -134,11 +134,20 @@ fn is_orphan_temporary(path: &Path, name: &str) -> bool {
             return !live;
         }
     }
-    let age = std::fs::metadata(path)
-        .and_then(|m| m.modified())
-        .ok()
-        .and_then(|t| t.elapsed().ok());
-    age.is_some_and(|a| a.as_secs() > 24 * 3600)
+    written_before(std::fs::metadata(path).ok().as_ref(), A_DAY)
+}
+
+/// A day: how old a file of another writer or version must be before it is
+/// swept ([`remove_temporaries`], [`Cache::remove_stale`]).
+const A_DAY: std::time::Duration = std::time::Duration::from_secs(24 * 3600);
+
+/// Whether a file whose metadata is `meta` was last written more than `age`
+/// ago (not when its metadata or time cannot be read).
+fn written_before(meta: Option<&std::fs::Metadata>, age: std::time::Duration) -> bool {
+    let since = meta.and_then(|m| m.modified().ok());
+    since
+        .and_then(|t| t.elapsed().ok())
+        .is_some_and(|a| a > age)
 }
 
 /// Remove the temporary files [`write_atomic`] leaves behind when a process is
@@ -198,7 +207,7 @@ const TAG_LEN: usize = 12;
 /// written: a day, so that runs of two versions side by side (a Slurm array
 /// of one while the other runs `figures`, or a bisection) keep each other's
 /// files, while a folder left behind by older versions is emptied.
-pub const STALE_AFTER: std::time::Duration = std::time::Duration::from_secs(24 * 3600);
+pub const STALE_AFTER: std::time::Duration = A_DAY;
 
 /// Make sure `dir` is a folder this process can write into (creating it if
 /// needed), before any work starts.
@@ -442,11 +451,11 @@ impl Cache {
             if !is_stale_cache_file(&e.file_name().to_string_lossy(), self.tag()) {
                 continue;
             }
-            let Ok(meta) = e.metadata() else { continue };
-            let age = meta.modified().ok().and_then(|t| t.elapsed().ok());
-            if age.is_some_and(|a| a > STALE_AFTER) && std::fs::remove_file(e.path()).is_ok() {
+            let meta = e.metadata().ok();
+            if written_before(meta.as_ref(), STALE_AFTER) && std::fs::remove_file(e.path()).is_ok()
+            {
                 swept.files += 1;
-                swept.bytes += meta.len();
+                swept.bytes += meta.map_or(0, |m| m.len());
             }
         }
         swept

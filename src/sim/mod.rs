@@ -313,7 +313,7 @@ fn open_margin<G: Granules>(spec: &RunSpec, chain: &G) -> OpenMargin {
 /// One vector pass, in which a NaN counts as +inf; only a pass that found
 /// +inf looks again to tell the two apart.
 fn max_abs(x: &[f64]) -> f64 {
-    let top = max_abs_nan_as_inf(x);
+    let top = step::wide_pass!(max_abs_nan_as_inf, x, f64);
     if top == f64::INFINITY && x.iter().any(|v| v.is_nan()) {
         return f64::NAN;
     }
@@ -321,12 +321,8 @@ fn max_abs(x: &[f64]) -> f64 {
 }
 
 /// The largest `|x|`, a NaN counting as +inf (+0 for no values).
-fn max_abs_nan_as_inf(x: &[f64]) -> f64 {
-    step::wide_pass!(max_abs_in, x, f64)
-}
-
 #[inline(always)]
-fn max_abs_in(x: &[f64]) -> f64 {
+fn max_abs_nan_as_inf(x: &[f64]) -> f64 {
     let abs = |v: f64| if v.is_nan() { f64::INFINITY } else { v.abs() };
     observe::lanewise_max(x, abs).max(0.0)
 }
