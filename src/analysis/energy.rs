@@ -30,9 +30,15 @@ pub fn max_deviation(samples: &[Sample], gamma: f64, rate: f64, e0: f64, gt_max:
         .fold(0.0, f64::max)
 }
 
-/// Linear interpolation of `f(sample)` at time `t`.
+/// Linear interpolation of `f(sample)` at time `t`, between the first
+/// sample at or after `t` and the one before it (samples in time order, as a
+/// run records them; `None` past the last one or for a NaN `t`).
 pub fn at_time(samples: &[Sample], t: f64, f: impl Fn(&Sample) -> f64) -> Option<f64> {
-    let i = samples.iter().position(|s| s.t >= t)?;
+    // A binary search finds the index a scan for the first `s.t >= t` would.
+    let i = samples.partition_point(|s| s.t < t);
+    if !samples.get(i).is_some_and(|s| s.t >= t) {
+        return None;
+    }
     if i == 0 {
         return Some(f(&samples[0]));
     }

@@ -19,23 +19,18 @@ pub fn scaled(snap: &Snapshot, shift: f64, scale: f64) -> Vec<(f64, f64)> {
 /// Root-mean-square of `y - theory(xi)` over the points with `xi` in `window`,
 /// divided by the theory's largest value there: 0 for a perfect collapse.
 pub fn residual(points: &[(f64, f64)], theory: &dyn Fn(f64) -> f64, window: (f64, f64)) -> f64 {
+    // Each point with the theory's value there, evaluated once (the shift
+    // search calls this hundreds of times per snapshot).
     let inside: Vec<(f64, f64)> = points
         .iter()
-        .copied()
         .filter(|(x, _)| *x >= window.0 && *x <= window.1)
+        .map(|&(x, y)| (y, theory(x)))
         .collect();
     if inside.is_empty() {
         return f64::NAN;
     }
-    let peak = inside
-        .iter()
-        .map(|(x, _)| theory(*x))
-        .fold(0.0f64, f64::max);
-    let ms = inside
-        .iter()
-        .map(|(x, y)| (y - theory(*x)).powi(2))
-        .sum::<f64>()
-        / inside.len() as f64;
+    let peak = inside.iter().map(|&(_, th)| th).fold(0.0f64, f64::max);
+    let ms = inside.iter().map(|&(y, th)| (y - th).powi(2)).sum::<f64>() / inside.len() as f64;
     ms.sqrt() / peak
 }
 

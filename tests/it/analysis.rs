@@ -206,6 +206,26 @@ fn energy_interpolation_deviation_and_decay_rate_on_an_exponential() {
     // Before the first sample: the first value.
     assert_eq!(energy::at_time(&s, -1.0, |s| s.energy), Some(0.5));
     assert_eq!(energy::at_time(&s, 2000.0, |s| s.energy), None);
+    assert_eq!(energy::at_time(&s, f64::NAN, |s| s.energy), None);
+    // At a sample's own time, that sample's value; everywhere the value from
+    // the first sample at or after t and the one before it.
+    assert_eq!(
+        energy::at_time(&s, 250.5, |s| s.energy),
+        Some(s[501].energy)
+    );
+    for k in 0..4000 {
+        let t = -0.3 + 0.2503 * k as f64;
+        let i = s.iter().position(|x| x.t >= t);
+        let scan = i.map(|i| {
+            let (a, b) = (&s[i.saturating_sub(1)], &s[i]);
+            if i == 0 {
+                return a.energy;
+            }
+            let w = (t - a.t) / (b.t - a.t);
+            a.energy * (1.0 - w) + b.energy * w
+        });
+        assert_eq!(energy::at_time(&s, t, |s| s.energy), scan, "t = {t}");
+    }
     assert!(energy::max_deviation(&s, g, 1.0, 0.5, 5.0) < 1e-12);
     // At twice the rate the largest deviation over gamma t <= 5 is 1 - e^{-5}.
     let dev = energy::max_deviation(&s, g, 2.0, 0.5, 5.0);
