@@ -1140,8 +1140,15 @@ fn maxima_cases() -> Vec<Vec<f64>> {
     let mut tie = vec![-1.0; 64];
     (tie[2], tie[33]) = (-0.0, 0.0);
     let mut cases = vec![Vec::new(), tie];
-    for (len, at, x) in [(33, 32, 1.0), (65, 64, 0.0), (64, 40, 2.5), (70, 69, -0.0)] {
-        let mut v = vec![if x == 2.5 { f64::NAN } else { -1.0 }; len];
+    // (length, the maximum's index, its value, every other value)
+    let nan = f64::NAN;
+    for (len, at, x, rest) in [
+        (33, 32, 1.0, -1.0),
+        (65, 64, 0.0, -1.0),
+        (64, 40, 2.5, nan),
+        (70, 69, -0.0, -1.0),
+    ] {
+        let mut v = vec![rest; len];
         v[at] = x;
         cases.push(v);
     }
