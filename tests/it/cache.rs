@@ -445,20 +445,24 @@ fn concurrent_writers_of_one_key_never_expose_a_partial_file() {
             });
         }
         for _ in 0..3 {
-            s.spawn(|| {
-                while writers_left.load(Ordering::SeqCst) > 0 {
-                    match cache.lookup(&trace.spec) {
-                        Lookup::Hit(t) => {
-                            assert_eq!(bits(&t), want);
-                            hits.fetch_add(1, Ordering::Relaxed);
-                        }
-                        Lookup::Missing => {
-                            misses.fetch_add(1, Ordering::Relaxed);
-                        }
-                        Lookup::Rejected { reason, .. } => {
-                            panic!("a reader saw a partial file: {reason}")
-                        }
+            // Each reader looks at least once more after the writers are
+            // done, so it sees the file however the threads are scheduled.
+            s.spawn(|| loop {
+                let writing = writers_left.load(Ordering::SeqCst) > 0;
+                match cache.lookup(&trace.spec) {
+                    Lookup::Hit(t) => {
+                        assert_eq!(bits(&t), want);
+                        hits.fetch_add(1, Ordering::Relaxed);
                     }
+                    Lookup::Missing => {
+                        misses.fetch_add(1, Ordering::Relaxed);
+                    }
+                    Lookup::Rejected { reason, .. } => {
+                        panic!("a reader saw a partial file: {reason}")
+                    }
+                }
+                if !writing {
+                    break;
                 }
             });
         }
@@ -895,8 +899,13 @@ fn the_in_order_pool_returns_in_order_and_stops_after_an_error() {
         .install(|| pipeline::run_in_order(&items, |&i| Ok::<usize, String>(i * i)))
         .unwrap();
     assert_eq!(out, items.iter().map(|i| i * i).collect::<Vec<_>>());
+    // One worker: item 10 fails, so exactly items 0..=10 start.
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     let started = AtomicUsize::new(0);
-    let err = two.install(|| {
+    let err = one.install(|| {
         pipeline::run_in_order(&items, |&i| {
             started.fetch_add(1, Ordering::SeqCst);
             if i == 10 {
@@ -907,9 +916,40 @@ fn the_in_order_pool_returns_in_order_and_stops_after_an_error() {
         })
     });
     assert_eq!(err, Err("item 10".to_string()));
-    // Nothing is handed out once the failure is seen: at most the other
-    // worker's item in flight.
-    assert!(started.load(Ordering::SeqCst) <= 12);
+    assert_eq!(started.load(Ordering::SeqCst), 11);
+    // Two workers, made to overlap: item 10 does not return until item 11,
+    // on the other worker, has failed too (item 11 is handed out only after
+    // item 10, so the worker holding 10 cannot be the one to take it). The
+    // error returned is the first failing item's, although item 11 failed
+    // first, and each worker stops after its own failure, so exactly items
+    // 0..=11 start, however the threads are scheduled.
+    let (eleven_failed, wait_for_eleven) = std::sync::mpsc::channel();
+    let wait_for_eleven = Mutex::new(wait_for_eleven);
+    let started = AtomicUsize::new(0);
+    let err = two.install(|| {
+        pipeline::run_in_order(&items, |&i| {
+            started.fetch_add(1, Ordering::SeqCst);
+            match i {
+                10 => {
+                    // A safeguard against a pool that runs items one at a
+                    // time, which would otherwise hang here; not a timing.
+                    wait_for_eleven
+                        .lock()
+                        .unwrap()
+                        .recv_timeout(std::time::Duration::from_secs(120))
+                        .expect("items 10 and 11 never ran at the same time");
+                    Err(format!("item {i}"))
+                }
+                11 => {
+                    eleven_failed.send(()).unwrap();
+                    Err(format!("item {i}"))
+                }
+                _ => Ok(i),
+            }
+        })
+    });
+    assert_eq!(err, Err("item 10".to_string()));
+    assert_eq!(started.load(Ordering::SeqCst), 12);
 }
 
 #[test]
