@@ -14,8 +14,24 @@ if [ -n "${CHROMIUM_PATH:-}" ]; then
 elif [ ! -x /usr/bin/chromium ]; then
   echo "installing chromium (Debian package)" >&2
   if [ "$(id -u)" = 0 ]; then sudo=""; else sudo="sudo"; fi
-  $sudo apt-get update -qq >/dev/null
-  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq chromium >/dev/null
+  # apt-get, waiting up to 5 minutes for a lock another apt holds (on a fresh
+  # machine the system's own upgrades may run at boot); any other failure
+  # stops at once with apt-get's message.
+  apt() {
+    for _ in $(seq 60); do
+      if err=$(DEBIAN_FRONTEND=noninteractive $sudo apt-get -o DPkg::Lock::Timeout=300 "$@" 2>&1 >/dev/null); then
+        return 0
+      fi
+      case "$err" in
+        *"Could not get lock"*|*"Unable to lock"*) sleep 5 ;;
+        *) echo "$err" >&2; return 1 ;;
+      esac
+    done
+    echo "$err" >&2
+    return 1
+  }
+  apt update -qq
+  apt install -y -qq chromium
 fi
 if ! command -v node >/dev/null; then
   echo "browser check needs node (Node.js 20+)" >&2

@@ -886,6 +886,7 @@ fn runs_are_handed_out_longest_first() {
         .unwrap();
     assert_eq!(*seen.lock().unwrap(), est);
     assert_eq!(out, est.iter().map(|e| 2.0 * e).collect::<Vec<_>>());
+    let _ = std::fs::remove_dir_all(&root);
 }
 
 #[test]

@@ -3,14 +3,20 @@
 //! tiny mode mean nothing; the quick-mode gate (`make test-quick`) checks those.
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use granchain::figures::{self, Mode};
 use granchain::ledger::{FigureMeta, Ledger};
 use granchain::pipeline::{self, Options};
 use granchain::store;
 
+/// A new empty folder for one test. The counter makes it this call's own, so
+/// two tests that run at the same time under the same name (a stage's
+/// end-to-end test and another test of that stage) never share one.
 pub fn temp_root(name: &str) -> PathBuf {
-    let p = std::env::temp_dir().join(format!("granchain-it-{name}-{}", std::process::id()));
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
+    let call = CALLS.fetch_add(1, Ordering::SeqCst);
+    let p = std::env::temp_dir().join(format!("granchain-it-{name}-{}-{call}", std::process::id()));
     let _ = std::fs::remove_dir_all(&p);
     std::fs::create_dir_all(&p).unwrap();
     p

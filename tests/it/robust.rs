@@ -112,7 +112,15 @@ fn runs_give_the_same_bits_whatever_their_order() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, .. ProptestConfig::default() })]
+    // A fixed seed: every machine and every CI run draws the same 24 chains,
+    // and a failure is reproduced by running the test again (no regressions
+    // file is written into the repository).
+    #![proptest_config(ProptestConfig {
+        cases: 24,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x6772_616e),
+        failure_persistence: None,
+        .. ProptestConfig::default()
+    })]
     #[test]
     fn random_chains_keep_the_energy_budget_and_the_momentum_law(
         n in 2.0f64..4.0,

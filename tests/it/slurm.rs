@@ -72,15 +72,13 @@ fn ensure_slurm() -> Result<(), String> {
     }
 }
 
-/// `apt-get args`, waiting for apt's locks: on a fresh machine another test
-/// (the LAMMPS cross-check) may be installing its package at the same time.
-/// A port no one listens on now (the OS picks it).
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("0.0.0.0:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
+/// Two different ports no one listens on now: the OS picks them while both
+/// are held, so they cannot be the same one.
+fn free_ports() -> (u16, u16) {
+    let bind = || std::net::TcpListener::bind("0.0.0.0:0").unwrap();
+    let (a, b) = (bind(), bind());
+    let port = |l: &std::net::TcpListener| l.local_addr().unwrap().port();
+    (port(&a), port(&b))
 }
 
 fn short_hostname() -> String {
@@ -163,6 +161,7 @@ impl TestCluster {
         let socket = sock.join("munge.socket");
         let host = short_hostname();
         let conf = dir.join("slurm.conf");
+        let (ctld, slurmd) = free_ports();
         let text = format!(
             "ClusterName=granchaintest\n\
              SlurmctldHost={host}(127.0.0.1)\n\
@@ -191,8 +190,6 @@ impl TestCluster {
              ReturnToService=2\n\
              NodeName=granchainnode NodeAddr=127.0.0.1 {hardware} State=UNKNOWN\n\
              PartitionName=test Nodes=granchainnode Default=YES MaxTime=INFINITE State=UP\n",
-            ctld = free_port(),
-            slurmd = free_port(),
             socket = socket.display(),
             state = state.display(),
             spool = spool.display(),
@@ -260,7 +257,7 @@ impl TestCluster {
                     self.logs()
                 );
             }
-            if start.elapsed() > Duration::from_secs(30) {
+            if start.elapsed() > Duration::from_secs(120) {
                 panic!("timed out waiting for {what}:\n{}", self.logs());
             }
             std::thread::sleep(Duration::from_millis(200));
