@@ -14,21 +14,22 @@ if [ -n "${CHROMIUM_PATH:-}" ]; then
 elif [ ! -x /usr/bin/chromium ]; then
   echo "installing chromium (Debian package)" >&2
   if [ "$(id -u)" = 0 ]; then sudo=""; else sudo="sudo"; fi
-  # apt-get, waiting up to 5 minutes for a lock another apt holds (on a fresh
-  # machine the system's own upgrades may run at boot); any other failure
-  # stops at once with apt-get's message.
+  # apt-get, waiting up to 5 minutes in all for a lock another apt holds (on
+  # a fresh machine the system's own upgrades may run at boot); any other
+  # failure stops at once with apt-get's message.
   apt() {
-    for _ in $(seq 60); do
-      if err=$(DEBIAN_FRONTEND=noninteractive $sudo apt-get -o DPkg::Lock::Timeout=300 "$@" 2>&1 >/dev/null); then
+    local start=$SECONDS err
+    while :; do
+      if err=$(DEBIAN_FRONTEND=noninteractive $sudo apt-get -o DPkg::Lock::Timeout=60 "$@" 2>&1 >/dev/null); then
         return 0
       fi
       case "$err" in
-        *"Could not get lock"*|*"Unable to lock"*) sleep 5 ;;
-        *) echo "$err" >&2; return 1 ;;
+        *"Could not get lock"*|*"Unable to lock"*)
+          if (( SECONDS - start < 300 )); then sleep 5; continue; fi ;;
       esac
+      echo "$err" >&2
+      return 1
     done
-    echo "$err" >&2
-    return 1
   }
   apt update -qq
   apt install -y -qq chromium

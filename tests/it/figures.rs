@@ -23,11 +23,7 @@ pub fn temp_root(name: &str) -> PathBuf {
 }
 
 pub fn run_stage(id: &str) -> PathBuf {
-    run_stage_in(id, temp_root(id))
-}
-
-/// `run_stage` into `root` (a test of its own beside the end-to-end one).
-fn run_stage_in(id: &str, root: PathBuf) -> PathBuf {
+    let root = temp_root(id);
     let opts = Options {
         root: root.clone(),
         only: vec![id.to_string()],
@@ -360,7 +356,7 @@ fn the_spacetime_claims_state_their_readings_and_bands() {
     for mode in Mode::ALL {
         assert!(PARAMS.of(mode).gamma_t_claim < 10.0, "{mode:?}");
     }
-    let root = run_stage_in("spacetime", temp_root("spacetime-claims"));
+    let root = run_stage("spacetime");
     let data = root.join("data");
     let meta: FigureMeta = store::read_json(&data.join("spacetime.meta.json")).unwrap();
     let ledger: Ledger = store::read_json(&data.join("claims.json")).unwrap();
